@@ -1,0 +1,3 @@
+"""warehouse-ops: discrete-event warehouse simulator."""
+
+__version__ = "0.1.0"

@@ -1,0 +1,4 @@
+"""``python -m warehouse_ops``."""
+from .cli import entry
+
+entry()

@@ -1,0 +1,1 @@
+"""SimPy processes of the agents: robots and humans."""

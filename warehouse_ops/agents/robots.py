@@ -1,0 +1,133 @@
+"""The robot process: take a task, travel, pick or put, hand over, go home."""
+from __future__ import annotations
+
+import numpy as np
+import simpy
+
+from ..layout import Cell
+from ..tasks import Task
+
+
+class Robot:
+    """One robot: its name, home cell, inbox of tasks and own random stream."""
+
+    def __init__(self, world, index: int, home: Cell, rng: np.random.Generator):
+        self.world = world
+        self.name = f"robot-{index}"
+        self.home = home
+        self.rng = rng
+        self.inbox = simpy.Store(world.env)
+        self.release_on_leave: tuple[simpy.Store, Cell] | None = None
+
+    @property
+    def cell(self) -> Cell:
+        return self.world.traffic.position[self.name]
+
+    def run(self):
+        """Process: serve tasks forever."""
+        w = self.world
+        while True:
+            w.dispatcher.robot_idle(self)
+            get = self.inbox.get()
+            if not get.triggered and self.needs_to_park():
+                yield from self.travel(self.home, until=get)
+            task = yield get
+            yield from self.serve(task)
+
+    def needs_to_park(self) -> bool:
+        """Idle robots go home (always when they stand on a station or slot access cell)."""
+        cell = self.cell
+        if cell == self.home:
+            return False
+        return self.world.config.robots.return_home or cell in self.world.layout.station_cells \
+            or cell in self.world.layout.access_cells
+
+    def serve(self, task: Task):
+        """Process: one task from assignment to hand-over."""
+        w = self.world
+        log, env = w.log, w.env
+        slot = w.storage.slots[task.slot]
+        x, y = self.cell
+        log.add(env.now, "task_assigned", self.name, x, y, order=task.order, slot=slot.id,
+                qty=task.qty, sku=task.sku, kind=task.kind)
+        if task.kind == "pick":
+            yield from self.travel(slot.access)
+            yield env.timeout(w.config.robots.pick_s)
+            w.storage.pick(task.slot, task.sku, task.qty)
+            log.add(env.now, "pick", self.name, *slot.access, order=task.order, slot=slot.id,
+                    qty=task.qty, sku=task.sku)
+            cell = yield from self.visit_station(task, w.config.stations.pick_service_s)
+            log.add(env.now, "handover", self.name, *cell, order=task.order, qty=task.qty, sku=task.sku)
+        else:
+            cell = yield from self.visit_station(task, w.config.stations.dock_service_s)
+            log.add(env.now, "receive", self.name, *cell, order=task.order, qty=task.qty, sku=task.sku)
+            yield from self.travel(slot.access)
+            yield env.timeout(w.config.robots.drop_s)
+            w.storage.drop(task.slot, task.sku, task.qty)
+            log.add(env.now, "drop", self.name, *slot.access, order=task.order, slot=slot.id,
+                    qty=task.qty, sku=task.sku)
+        x, y = self.cell
+        log.add(env.now, "task_done", self.name, x, y, order=task.order, kind=task.kind)
+        w.task_done(task)
+
+    def visit_station(self, task: Task, mean_s: float):
+        """Process: queue for a cell of the task's station, drive there, be served."""
+        w = self.world
+        store = w.station_cells[task.station.id]
+        get = store.get()
+        if not get.triggered:
+            x, y = self.cell
+            w.log.add(w.env.now, "wait", self.name, x, y, order=task.order)
+            yield from self.travel(w.queue_points[task.station.id], until=get)
+        cell = yield get
+        yield from self.travel(cell)
+        yield w.env.timeout(w.service_time(mean_s))
+        self.release_on_leave = (store, cell)
+        return cell
+
+    def travel(self, goal: Cell, until: simpy.Event | None = None):
+        """Process: drive to *goal* cell by cell, re-planning when blocked; stop early if *until* fires."""
+        w = self.world
+        traffic, router = w.traffic, w.router
+        patience, step_s = w.config.robots.patience_s, 1.0 / w.config.robots.speed
+        path = router.plan(self.cell, goal)
+        i = 1
+        while self.cell != goal:
+            if until is not None and until.triggered:
+                return
+            if path is None or i >= len(path):
+                yield from self.step_aside(goal, until)
+                path, i = router.plan(self.cell, goal), 1
+                continue
+            nxt = path[i]
+            moved = yield from traffic.enter(self.name, nxt, patience, until)
+            if moved:
+                i += 1
+                self.left_cell()
+                yield w.env.timeout(step_s)
+            elif until is not None and until.triggered:
+                return
+            elif nxt != goal:
+                x, y = self.cell
+                w.log.add(w.env.now, "replan", self.name, x, y, other=traffic.holder.get(nxt))
+                path, i = router.plan(self.cell, goal, frozenset([nxt])), 1
+
+    def left_cell(self) -> None:
+        """After the first move off a station cell, hand that cell back to its queue."""
+        if self.release_on_leave is not None:
+            store, cell = self.release_on_leave
+            self.release_on_leave = None
+            store.put(cell)
+
+    def step_aside(self, goal: Cell, until: simpy.Event | None):
+        """Process: no way round: move to a random free neighbour, or wait a moment."""
+        w = self.world
+        free = [c for c in w.layout.neighbours(self.cell) if c not in w.traffic.holder]
+        if free:
+            nb = free[int(self.rng.integers(len(free)))]
+            moved = yield from w.traffic.enter(self.name, nb, w.config.robots.patience_s, until)
+            if moved:
+                self.left_cell()
+                yield w.env.timeout(1.0 / w.config.robots.speed)
+                return
+        yield w.env.timeout(w.config.robots.patience_s * float(self.rng.uniform(0.5, 1.5)))

@@ -1,0 +1,75 @@
+"""The ``warehouse-ops`` command line: parse, call, print, exit codes (0 ok, 1 internal, 2 bad input)."""
+from __future__ import annotations
+
+import argparse
+import sys
+import traceback
+from pathlib import Path
+
+from .errors import InputError
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that raises InputError instead of exiting."""
+
+    def error(self, message):
+        raise InputError(f"{self.prog}: {message}")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="warehouse-ops", description="Discrete-event warehouse simulator: "
+                "order streams, robots, humans, A* and learned policies, KPI reports.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    run = sub.add_parser("run", help="simulate one scenario and write its log, KPIs and report")
+    run.add_argument("scenario", help="scenario YAML file")
+    run.add_argument("--routing", help="routing policy (overrides policies.routing)")
+    run.add_argument("--slotting", help="slotting policy (overrides policies.slotting)")
+    run.add_argument("--policy", action="append", default=[], metavar="DIR", help="folder of a trained policy (repeatable)")
+    run.add_argument("--seed", type=int, help="root seed (overrides seed)")
+    run.add_argument("--duration", type=float, metavar="SECONDS", help="simulated seconds (overrides duration_s)")
+    run.add_argument("--out", help="output folder (default reports/<scenario name>)")
+    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario key (repeatable)")
+    run.add_argument("--no-report", action="store_true", help="skip report.html")
+
+    route = sub.add_parser("route", help="answer path queries on a map")
+    route.add_argument("--map", required=True, help="MovingAI .map or layout text file")
+    src = route.add_mutually_exclusive_group(required=True)
+    src.add_argument("--scen", help="MovingAI .scen file")
+    src.add_argument("--pairs", help="CSV with header sx,sy,gx,gy")
+    route.add_argument("--routing", default="astar", help="routing policy (default astar)")
+    route.add_argument("--policy", metavar="DIR", help="folder of a trained policy")
+    route.add_argument("--out", help="CSV of results (default: stdout)")
+    route.add_argument("--paths", metavar="JSONL", help="write each path as a JSON line")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the exit code."""
+    try:
+        args = build_parser().parse_args(argv)
+        if args.command == "run":
+            from .commands import run_command
+            return run_command(args)
+        if args.command == "route":
+            from .commands import route_command
+            return route_command(args)
+        raise InputError(f"unknown command {args.command!r}")
+    except InputError as err:
+        print(f"warehouse-ops: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("warehouse-ops: interrupted", file=sys.stderr)
+        return 130
+    except Exception:
+        traceback.print_exc()
+        print("warehouse-ops: internal error (a bug: please report it with the command above)", file=sys.stderr)
+        return 1
+
+
+def entry() -> None:
+    sys.exit(main())
+
+
+if __name__ == "__main__":
+    entry()

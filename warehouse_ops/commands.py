@@ -1,0 +1,143 @@
+"""What the CLI commands do, as importable functions."""
+from __future__ import annotations
+
+import io
+import os
+import platform
+import sys
+import tempfile
+from pathlib import Path
+
+from . import __version__
+from .errors import InputError
+from .outputs import staged, write_json
+
+
+def check_policy_names(routing: str, slotting: str | None = None) -> None:
+    """Fail early (exit 2) on policy names that do not exist."""
+    from .routing.base import PLANNED as R_PLANNED, ROUTERS
+    from .routing import astar  # noqa: F401
+    from .slotting.base import PLANNED as S_PLANNED, SLOTTERS
+    from .slotting import rules  # noqa: F401
+    for name, known, planned, what in ((routing, ROUTERS, R_PLANNED, "routing"),
+                                       (slotting, SLOTTERS, S_PLANNED, "slotting")):
+        if name is None or name in known:
+            continue
+        if name in planned:
+            raise InputError(f"{what} {name!r} is not in this version yet ({planned[name]}); "
+                             f"available: {', '.join(sorted(known))}")
+        raise InputError(f"unknown {what} policy {name!r}; available: {', '.join(sorted(known))}")
+
+
+def resolve_scenario(args):
+    """The scenario of a command: file, --set overrides, then the dedicated flags."""
+    from .scenario import load_scenario
+    sets = list(args.set)
+    if getattr(args, "routing", None):
+        sets.append(f"policies.routing={args.routing}")
+    if getattr(args, "slotting", None):
+        sets.append(f"policies.slotting={args.slotting}")
+    if getattr(args, "seed", None) is not None:
+        sets.append(f"seed={args.seed}")
+    if getattr(args, "duration", None) is not None:
+        sets.append(f"duration_s={args.duration}")
+    scenario = load_scenario(args.scenario, sets)
+    check_policy_names(scenario.policies.routing, scenario.policies.slotting)
+    return scenario
+
+
+def policy_dirs(dirs: list[str]) -> dict[str, str]:
+    """Each --policy folder by the decision it answers (read from its policy.json)."""
+    import json
+    found = {}
+    for d in dirs:
+        meta = Path(d) / "policy.json"
+        if not meta.is_file():
+            raise InputError(f"--policy {d}: no policy.json there (train one with 'warehouse-ops train')")
+        try:
+            decision = json.loads(meta.read_text())["decision"]
+        except (ValueError, KeyError, TypeError):
+            raise InputError(f"{meta}: key decision: missing or not JSON") from None
+        found[decision] = d
+    return found
+
+
+def run_command(args) -> int:
+    """``run``: simulate, then write every output of CONTRACT into --out."""
+    scenario = resolve_scenario(args)
+    dirs = policy_dirs(args.policy)
+    out = Path(args.out) if args.out else Path("reports") / scenario.name
+    from .simulation import build_layout
+    layout = build_layout(scenario)
+    with staged(out) as tmp:
+        result = write_run(scenario, layout, tmp, dirs, report=not args.no_report)
+    k = result.kpis
+    print(f"{scenario.name}: {k['orders_completed']} of {k['orders_arrived']} orders done, "
+          f"{k['throughput_per_hour']:.1f}/h, cycle time {k['cycle_time_mean_s']:.0f} s mean, "
+          f"{k['travel_cells']} robot moves in {result.wall_time_s:.1f} s wall")
+    print(out / ("report.html" if not args.no_report else "kpis.json"))
+    return 0
+
+
+def write_run(scenario, layout, folder: Path, dirs: dict[str, str] | None = None, report: bool = True):
+    """Simulate into *folder*: events, KPIs, resolved scenario, run metadata, map, slots, report."""
+    from .kpis import slot_fill
+    from .scenario import dump_scenario
+    from .simulation import simulate
+    result = simulate(scenario, folder / "events.parquet", dirs, layout=layout)
+    events = result.events()
+    write_json(folder / "kpis.json", result.kpis)
+    (folder / "scenario.yaml").write_text(dump_scenario(scenario))
+    write_json(folder / "run.json", {
+        "version": __version__, "seed": scenario.seed, "scenario": scenario.name,
+        "routing": scenario.policies.routing, "slotting": scenario.policies.slotting,
+        "policy_dirs": dirs or {}, "wall_time_s": result.wall_time_s,
+        "python": platform.python_version(), "command": " ".join(sys.argv),
+    })
+    (folder / "layout.map").write_text(layout.to_movingai())
+    fill = slot_fill(events)
+    fill[["slot", "x", "y", "capacity", "fill_start", "fill_end"]].to_csv(folder / "slots.csv", index=False)
+    if report:
+        from .report import write_run_report
+        meta = {"scenario": scenario.name, "seed": scenario.seed, "routing": scenario.policies.routing,
+                "slotting": scenario.policies.slotting, "version": __version__,
+                "wall_time_s": result.wall_time_s, "sim_time_s": scenario.duration_s,
+                "robots": scenario.robots.count, "humans": scenario.humans.count}
+        write_run_report(folder / "report.html", events, result.kpis, layout.free, meta, scenario.warmup_s)
+    return result
+
+
+def _atomic_text(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+def route_command(args) -> int:
+    """``route``: answer path queries and write the CSV (and JSONL) of CONTRACT."""
+    from .distances import DistanceMaps
+    from .layout import read_grid
+    from .queries import answer, read_pairs, read_scen, write_paths, write_results
+    from .routing import make_router
+    check_policy_names(args.routing)
+    layout = read_grid(args.map)
+    queries = read_scen(args.scen, layout) if args.scen else read_pairs(args.pairs, layout)
+    router = make_router(args.routing, layout, DistanceMaps(layout.free), args.policy)
+    answers = answer(router, layout, queries)
+    buf = io.StringIO()
+    write_results(answers, buf)
+    if args.out:
+        _atomic_text(Path(args.out), buf.getvalue())
+    else:
+        sys.stdout.write(buf.getvalue())
+    if args.paths:
+        pbuf = io.StringIO()
+        write_paths(answers, pbuf)
+        _atomic_text(Path(args.paths), pbuf.getvalue())
+    ok = sum(a.success for a in answers)
+    opt = sum(a.success and len(a.path) - 1 == a.optimal for a in answers)
+    print(f"{len(answers)} queries: {ok} solved, {opt} optimal, "
+          f"{sum(a.seconds for a in answers):.3f} s planning", file=sys.stderr)
+    return 0

@@ -1,0 +1,50 @@
+"""Task assignment: pending tasks meet idle robots.
+
+``nearest`` (default): the oldest pending task goes to the idle robot with
+the shortest true path to the task's first stop (its slot for a pick, its
+dock for a put-away); ties go to the robot idle longest. ``fifo``: the oldest
+task goes to the robot idle longest. Assignment runs whenever a task arrives
+or a robot becomes idle.
+"""
+from __future__ import annotations
+
+from .tasks import Task
+
+
+class Dispatcher:
+    """Pairs pending tasks with idle robots by a named rule."""
+
+    def __init__(self, world, rule: str = "nearest"):
+        self.world = world
+        self.rule = rule
+        self.pending: list[Task] = []
+        self.idle: dict[str, object] = {}
+
+    def submit(self, task: Task) -> None:
+        """A new task waits for a robot."""
+        self.pending.append(task)
+        self._assign()
+
+    def robot_idle(self, robot) -> None:
+        """A robot is ready for work."""
+        self.idle[robot.name] = robot
+        self._assign()
+
+    def first_stop(self, task: Task):
+        """The cell a robot drives to first for *task*."""
+        if task.kind == "pick":
+            return self.world.storage.slots[task.slot].access
+        return task.station.cells[0]
+
+    def _assign(self) -> None:
+        while self.pending and self.idle:
+            task = self.pending.pop(0)
+            robots = list(self.idle.values())
+            robot = robots[0]
+            if self.rule == "nearest" and len(robots) > 1:
+                dmap = self.world.distances.to(self.first_stop(task))
+                dist = [int(dmap[r.cell[1], r.cell[0]]) for r in robots]
+                best = min(range(len(robots)), key=lambda k: (dist[k] < 0, dist[k], k))
+                robot = robots[best]
+            del self.idle[robot.name]
+            robot.inbox.put(task)

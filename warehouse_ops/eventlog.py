@@ -1,0 +1,121 @@
+"""The event log: columnar records appended by the processes, streamed to Parquet.
+
+Columns (see CONTRACT): ``t event agent x y order slot qty sku``, then
+``kind`` (order kind), ``other`` (the other agent of a blocked move or a near
+miss) and ``value`` (a number some events carry: a slot's capacity, a
+separation). Rows are buffered per column and written in row groups, so memory
+stays flat however long the run.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+SCHEMA = pa.schema([
+    ("t", pa.float64()),
+    ("event", pa.dictionary(pa.int8(), pa.string())),
+    ("agent", pa.dictionary(pa.int32(), pa.string())),
+    ("x", pa.int32()),
+    ("y", pa.int32()),
+    ("order", pa.string()),
+    ("slot", pa.dictionary(pa.int32(), pa.string())),
+    ("qty", pa.int32()),
+    ("sku", pa.dictionary(pa.int32(), pa.string())),
+    ("kind", pa.dictionary(pa.int8(), pa.string())),
+    ("other", pa.dictionary(pa.int32(), pa.string())),
+    ("value", pa.float64()),
+])
+COLUMNS = tuple(SCHEMA.names)
+
+EVENTS = (
+    "spawn", "move", "wait", "blocked", "replan", "slot", "stock", "order_arrived",
+    "order_completed", "task_assigned", "pick", "drop", "receive", "handover",
+    "task_done", "stockout", "putaway_rejected", "near_miss", "deadlock", "end",
+)
+
+
+class EventLog:
+    """Append-only event records, flushed to a Parquet file in row groups."""
+
+    def __init__(self, path: str | Path | None = None, batch_rows: int = 250_000):
+        self.path = Path(path) if path else None
+        self.batch_rows = batch_rows
+        self.rows = 0
+        self._cols: dict[str, list] = {c: [] for c in COLUMNS}
+        self._tmp = self.path.with_name(self.path.name + ".part") if self.path else None
+        self._writer = pq.ParquetWriter(self._tmp, SCHEMA) if self.path else None
+        self._tables: list[pa.Table] = []
+        self.metadata: dict[str, str] = {}
+
+    def add(self, t: float, event: str, agent: str | None = None, x: int | None = None,
+            y: int | None = None, order: str | None = None, slot: str | None = None,
+            qty: int | None = None, sku: str | None = None, kind: str | None = None,
+            other: str | None = None, value: float | None = None) -> None:
+        """Append one event."""
+        c = self._cols
+        c["t"].append(t); c["event"].append(event); c["agent"].append(agent)
+        c["x"].append(x); c["y"].append(y); c["order"].append(order); c["slot"].append(slot)
+        c["qty"].append(qty); c["sku"].append(sku); c["kind"].append(kind)
+        c["other"].append(other); c["value"].append(value)
+        if len(c["t"]) >= self.batch_rows:
+            self._flush()
+
+    def move(self, t: float, agent: str, x: int, y: int) -> None:
+        """Append a move (the hot path: one call per robot step)."""
+        c = self._cols
+        c["t"].append(t); c["event"].append("move"); c["agent"].append(agent)
+        c["x"].append(x); c["y"].append(y)
+        for k in ("order", "slot", "qty", "sku", "kind", "other", "value"):
+            c[k].append(None)
+        if len(c["t"]) >= self.batch_rows:
+            self._flush()
+
+    def _flush(self) -> None:
+        """Turn the buffered rows into one Arrow row group."""
+        n = len(self._cols["t"])
+        if not n:
+            return
+        table = pa.Table.from_pydict(self._cols, schema=SCHEMA)
+        self.rows += n
+        self._cols = {c: [] for c in COLUMNS}
+        if self._writer is not None:
+            self._writer.write_table(table)
+        else:
+            self._tables.append(table)
+
+    def close(self) -> None:
+        """Finish the file: write the footer and move it into place."""
+        self._flush()
+        if self._writer is not None:
+            if self.metadata:
+                self._writer.add_key_value_metadata({k: str(v) for k, v in self.metadata.items()})
+            self._writer.close()
+            os.replace(self._tmp, self.path)
+            self._writer = None
+
+    def table(self) -> pa.Table:
+        """The whole log as an Arrow table (reads the file when streamed)."""
+        self._flush()
+        if self.path is not None:
+            return pq.read_table(self.path)
+        return pa.concat_tables(self._tables) if self._tables else SCHEMA.empty_table()
+
+
+def to_frame(table: pa.Table):
+    """An event table as pandas: nullable ints, string columns as categoricals."""
+    import pandas as pd
+    return table.to_pandas(types_mapper={pa.int32(): pd.Int32Dtype()}.get)
+
+
+def read_events(path: str | Path, columns: list[str] | None = None):
+    """The event log file as a pandas DataFrame."""
+    return to_frame(pq.read_table(path, columns=columns))
+
+
+def read_metadata(path: str | Path) -> dict[str, str]:
+    """Key-value metadata written with the log (e.g. wall time)."""
+    meta = pq.read_metadata(path).metadata or {}
+    return {k.decode(): v.decode() for k, v in meta.items() if not k.startswith(b"ARROW")}

@@ -1,0 +1,120 @@
+"""KPIs as pure functions of the event log's DataFrame.
+
+Robots are the agents named ``robot-N``. ``warmup_s`` cuts what happens
+before it: orders count when they arrive after the warm-up, time-based KPIs
+use the window [warmup_s, end].
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+
+def _events(df: pd.DataFrame, name: str) -> pd.DataFrame:
+    return df[df["event"] == name]
+
+
+def _is_robot(agent: pd.Series) -> pd.Series:
+    return agent.astype("string").str.startswith("robot-").fillna(False).astype(bool)
+
+
+def sim_end(df: pd.DataFrame) -> float:
+    """End of the simulated time: the ``end`` event, else the last event."""
+    end = _events(df, "end")
+    return float(end["t"].iloc[-1]) if len(end) else float(df["t"].max() if len(df) else 0.0)
+
+
+def cycle_times(df: pd.DataFrame, warmup_s: float = 0.0) -> pd.DataFrame:
+    """Completed orders that arrived after the warm-up: order, kind, arrived, completed, cycle_s."""
+    arr = _events(df, "order_arrived")[["order", "kind", "t"]].rename(columns={"t": "arrived"})
+    done = _events(df, "order_completed")[["order", "t"]].rename(columns={"t": "completed"})
+    out = arr.merge(done, on="order", how="inner")
+    out = out[out["arrived"] >= warmup_s]
+    out["cycle_s"] = out["completed"] - out["arrived"]
+    return out.reset_index(drop=True)
+
+
+def agent_durations(df: pd.DataFrame, event: str) -> pd.DataFrame:
+    """Each *event* row of an agent with the time until that agent's next event (``duration``)."""
+    rows = df[df["agent"].notna()][["t", "event", "agent", "x", "y"]]
+    nxt = rows.groupby("agent", observed=True)["t"].shift(-1)
+    end = sim_end(df)
+    out = rows.assign(duration=nxt.fillna(end) - rows["t"])
+    return out[out["event"] == event]
+
+
+def robot_busy_s(df: pd.DataFrame, warmup_s: float = 0.0) -> pd.Series:
+    """Seconds each robot spent on tasks (task_assigned to task_done) after the warm-up."""
+    end = sim_end(df)
+    ev = df[df["event"].isin(["task_assigned", "task_done"]) & _is_robot(df["agent"])]
+    busy: dict[str, float] = {}
+    for agent, g in ev.groupby("agent", observed=True):
+        total, start = 0.0, None
+        for t, e in zip(g["t"].to_numpy(), g["event"].to_numpy()):
+            if e == "task_assigned" and start is None:
+                start = t
+            elif e == "task_done" and start is not None:
+                total += max(0.0, t - max(start, warmup_s))
+                start = None
+        if start is not None:
+            total += max(0.0, end - max(start, warmup_s))
+        busy[str(agent)] = total
+    robots = df.loc[(df["event"] == "spawn") & _is_robot(df["agent"]), "agent"].astype(str)
+    return pd.Series({r: busy.get(r, 0.0) for r in robots}, dtype=float)
+
+
+def slot_fill(df: pd.DataFrame) -> pd.DataFrame:
+    """Per slot: capacity, fill at the start, fill at the end."""
+    slots = _events(df, "slot")[["slot", "qty", "x", "y"]].rename(columns={"qty": "capacity"})
+    slots["slot"] = slots["slot"].astype(str)
+    def per_slot(event: str) -> pd.Series:
+        e = _events(df, event)
+        return e.groupby(e["slot"].astype(str))["qty"].sum()
+    start = per_slot("stock")
+    delta = per_slot("drop").sub(per_slot("pick"), fill_value=0)
+    slots["fill_start"] = slots["slot"].map(start).fillna(0).astype(int)
+    slots["fill_end"] = (slots["fill_start"] + slots["slot"].map(delta).fillna(0)).astype(int)
+    return slots.reset_index(drop=True)
+
+
+def compute_kpis(df: pd.DataFrame, warmup_s: float = 0.0, wall_time_s: float | None = None) -> dict:
+    """Every KPI of the CONTRACT (and a few more) from the events DataFrame."""
+    end = sim_end(df)
+    window = max(end - warmup_s, 1e-9)
+    robot = _is_robot(df["agent"])
+    arrived = _events(df, "order_arrived")
+    arrived = arrived[arrived["t"] >= warmup_s]
+    ct = cycle_times(df, warmup_s)
+    robots = int(((df["event"] == "spawn") & robot).sum())
+    busy = robot_busy_s(df, warmup_s)
+    waits = agent_durations(df[df["t"] >= 0], "wait")
+    waits = waits[_is_robot(waits["agent"])]
+    wait_s = float((waits["t"] + waits["duration"]).clip(lower=warmup_s).sub(waits["t"].clip(lower=warmup_s)).sum())
+    after = df["t"] >= warmup_s
+    fill = slot_fill(df)
+    capacity = int(fill["capacity"].sum())
+    out_done = ct[ct["kind"] == "outbound"]
+    return {
+        "orders_arrived": int(len(arrived)),
+        "orders_completed": int(len(ct)),
+        "outbound_completed": int(len(out_done)),
+        "inbound_completed": int((ct["kind"] == "inbound").sum()),
+        "throughput_per_hour": float(len(ct) / window * 3600.0),
+        "cycle_time_mean_s": float(ct["cycle_s"].mean()) if len(ct) else float("nan"),
+        "cycle_time_p95_s": float(np.percentile(ct["cycle_s"], 95)) if len(ct) else float("nan"),
+        "robot_utilization": float(busy.sum() / (robots * window)) if robots else 0.0,
+        "travel_cells": int(((df["event"] == "move") & robot & after).sum()),
+        "wait_s": wait_s,
+        "blocked_moves": int(((df["event"] == "blocked") & robot & after).sum()),
+        "near_misses": int(((df["event"] == "near_miss") & after).sum()),
+        "deadlocks": int(((df["event"] == "deadlock") & after).sum()),
+        "stockouts": int(((df["event"] == "stockout") & after).sum()),
+        "putaways_rejected": int(((df["event"] == "putaway_rejected") & after).sum()),
+        "units_picked": int(df.loc[(df["event"] == "pick") & after, "qty"].sum()),
+        "units_stored": int(df.loc[(df["event"] == "drop") & after, "qty"].sum()),
+        "storage_utilization": float(fill["fill_end"].sum() / capacity) if capacity else 0.0,
+        "robots": robots,
+        "sim_time_s": end,
+        "wall_time_s": float(wall_time_s) if wall_time_s is not None else float("nan"),
+        "events": int(len(df)),
+    }

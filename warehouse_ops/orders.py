@@ -1,0 +1,305 @@
+"""Order and delivery streams: Poisson (optionally peaked), closed backlog, CSV replay.
+
+Random streams (one ``numpy.random.Generator`` each, common random numbers):
+
+* ``outbound_arrivals``: outbound arrival times and thinning coins; in backlog
+  mode the kind coin of every order (inbound with ``backlog.inbound_share``)
+* ``outbound_lines``: contents of outbound orders (lines, SKUs, quantities)
+* ``inbound_arrivals``: inbound arrival times
+* ``inbound_lines``: contents of inbound deliveries (SKU, quantity)
+
+Contents are drawn when an order is created, in creation order, so what the
+simulation does never changes which orders a stream produces.
+"""
+from __future__ import annotations
+
+import bisect
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import simpy
+
+from .errors import InputError
+from .scenario import OrdersConfig, ProfilePoint, StorageConfig
+
+STREAMS = ("outbound_arrivals", "outbound_lines", "inbound_arrivals", "inbound_lines")
+KINDS = ("outbound", "inbound")
+REPLAY_HEADER = ["t", "order", "sku", "qty", "kind"]
+
+
+@dataclass(frozen=True)
+class OrderLine:
+    """One SKU and how many units of it."""
+    sku: str
+    qty: int
+
+
+@dataclass(frozen=True)
+class Order:
+    """A customer order (outbound) or a delivery to put away (inbound)."""
+    id: str
+    kind: str
+    t: float
+    lines: tuple[OrderLine, ...]
+
+
+class SkuCatalogue:
+    """SKU ids and their demand weights."""
+
+    def __init__(self, config: StorageConfig):
+        self.ids = tuple(f"sku-{i:04d}" for i in range(config.skus))
+        if config.popularity == "zipf":
+            w = 1.0 / np.arange(1, config.skus + 1, dtype=float) ** config.zipf_s
+        else:
+            w = np.ones(config.skus)
+        self.weights = w / w.sum()
+        self._cdf = np.cumsum(self.weights)
+        self._rank = {sku: i for i, sku in enumerate(self.ids)}
+
+    def sample(self, rng: np.random.Generator, n: int = 1) -> list[str]:
+        """*n* SKUs drawn independently by demand weight."""
+        return [self.ids[self._pick(self._cdf, u)] for u in rng.random(n)]
+
+    def sample_distinct(self, rng: np.random.Generator, n: int) -> list[str]:
+        """*n* distinct SKUs by demand weight, one uniform per SKU (capped at the catalogue size)."""
+        picked: list[int] = []
+        for u in rng.random(min(n, len(self.ids))):
+            cdf = self._cdf
+            if picked:
+                w = self.weights.copy()
+                w[picked] = 0.0
+                cdf = np.cumsum(w)
+            picked.append(self._pick(cdf, u))
+        return [self.ids[i] for i in picked]
+
+    @staticmethod
+    def _pick(cdf: np.ndarray, u: float) -> int:
+        """Index that uniform *u* falls on in the cumulative weights *cdf*."""
+        return min(int(np.searchsorted(cdf, u * cdf[-1], side="right")), len(cdf) - 1)
+
+    def rank(self, sku: str) -> int:
+        """Popularity rank of *sku*, 0 = most popular."""
+        return self._rank[sku]
+
+    def top_share(self, fraction: float = 0.2) -> float:
+        """Demand share of the most popular *fraction* of SKUs (Zipf s=1, 200 SKUs: ~0.73)."""
+        if not 0 <= fraction <= 1:
+            raise ValueError(f"fraction must be in [0, 1], got {fraction}")
+        return float(self.weights[: round(fraction * len(self.ids))].sum())
+
+    def __contains__(self, sku: str) -> bool:
+        """Whether *sku* is in the catalogue."""
+        return sku in self._rank
+
+
+def profile_factor(profile: list[ProfilePoint], period_s: float) -> Callable[[float], float]:
+    """Rate multiplier f(t): piecewise linear through the points, cyclic over the period."""
+    if not profile:
+        return lambda t: 1.0
+    pts = sorted(profile, key=lambda p: p.t_s)
+    xs = [pts[-1].t_s - period_s] + [p.t_s for p in pts] + [pts[0].t_s + period_s]
+    fs = [pts[-1].factor] + [p.factor for p in pts] + [pts[0].factor]
+
+    def factor(t: float) -> float:
+        """f(t) by linear interpolation within the period."""
+        x = t % period_s
+        i = bisect.bisect_right(xs, x) - 1  # xs[0] < 0 <= x < period_s <= xs[-1]
+        return fs[i] + (fs[i + 1] - fs[i]) * (x - xs[i]) / (xs[i + 1] - xs[i])
+    return factor
+
+
+def b2c_lines(rng: np.random.Generator) -> tuple[int, list[int]]:
+    """B2C preset: 1 + Poisson(0.5) lines (mean 1.5), 1 + Poisson(0.2) units each."""
+    n = 1 + int(rng.poisson(0.5))
+    return n, [1 + int(q) for q in rng.poisson(0.2, n)]
+
+
+def b2b_lines(rng: np.random.Generator) -> tuple[int, list[int]]:
+    """B2B preset: min(50, 1 + floor(LN(1, 1))) lines (mean ~4.95, median 3), min(100, 1 + floor(LN(0.7, 0.9))) units."""
+    n = min(50, 1 + math.floor(rng.lognormal(1.0, 1.0)))
+    return n, [min(100, 1 + math.floor(q)) for q in rng.lognormal(0.7, 0.9, n)]
+
+
+PRESETS = {"b2c": b2c_lines, "b2b": b2b_lines}
+
+
+class OrderSource:
+    """Feeds orders into a running SimPy environment."""
+
+    def __init__(self, env: simpy.Environment, config: OrdersConfig, catalogue: SkuCatalogue,
+                 rngs: dict[str, np.random.Generator], submit: Callable[[Order], None],
+                 base_dir: str | Path = ".", horizon_s: float | None = None):
+        missing = [k for k in STREAMS if k not in rngs]
+        if missing:
+            raise ValueError(f"rngs lacks the streams {', '.join(missing)}")
+        self.env, self.config, self.catalogue = env, config, catalogue
+        self.rngs, self.submit, self.horizon_s = rngs, submit, horizon_s
+        self._counts = {kind: 0 for kind in KINDS}
+        self._open: set[str] = set()
+        self._factor = profile_factor(config.outbound.profile, config.outbound.period_s)
+        self._replay: list[Order] = []
+        if config.mode == "replay":
+            self._replay = read_replay(Path(base_dir) / config.replay.file, catalogue)
+
+    def start(self) -> None:
+        """Start the SimPy processes for the configured mode."""
+        if self.config.mode == "stream":
+            self.env.process(self._outbound_stream())
+            self.env.process(self._inbound_stream())
+        elif self.config.mode == "backlog":
+            self.env.process(self._backlog_fill())
+        else:
+            self.env.process(self._replay_stream())
+
+    def completed(self, order: Order) -> None:
+        """An order left the system; in backlog mode submit its replacement at once (synchronously)."""
+        if self.config.mode != "backlog":
+            return
+        if order.id not in self._open:
+            raise ValueError(f"order {order.id} completed but is not open")
+        self._open.remove(order.id)
+        if self.horizon_s is None or self.env.now <= self.horizon_s:
+            self._submit_backlog()
+
+    def new_order(self, kind: str) -> Order:
+        """A new generated order of *kind* at env.now; contents drawn from its lines stream."""
+        n = self._counts[kind]
+        self._counts[kind] += 1
+        if kind == "outbound":
+            rng = self.rngs["outbound_lines"]
+            k, qtys = PRESETS[self.config.outbound.lines](rng)
+            skus = self.catalogue.sample_distinct(rng, k)
+            lines = tuple(OrderLine(s, q) for s, q in zip(skus, qtys))
+            return Order(f"out-{n}", kind, float(self.env.now), lines)
+        rng = self.rngs["inbound_lines"]
+        sku = self.catalogue.sample(rng)[0]
+        qty = 1 + int(rng.poisson(self.config.inbound.qty_mean - 1))
+        return Order(f"in-{n}", kind, float(self.env.now), (OrderLine(sku, qty),))
+
+    def _poisson(self, rate_per_hour: float, rng: np.random.Generator, kind: str,
+                 factor: Callable[[float], float] = lambda t: 1.0, peak: float = 1.0):
+        """Poisson process of *kind*, thinned (Lewis-Shedler) by factor(t) <= peak."""
+        lam_max = rate_per_hour / 3600 * peak
+        if lam_max <= 0:
+            return
+        while True:
+            gap = rng.exponential(1 / lam_max)
+            if self.horizon_s is not None and self.env.now + gap > self.horizon_s:
+                return
+            yield self.env.timeout(gap)
+            if rng.random() * peak < factor(self.env.now):
+                self.submit(self.new_order(kind))
+
+    def _outbound_stream(self):
+        """Outbound customer orders, peaked by the profile."""
+        out = self.config.outbound
+        peak = max((p.factor for p in out.profile), default=1.0)
+        return self._poisson(out.rate_per_hour, self.rngs["outbound_arrivals"], "outbound", self._factor, peak)
+
+    def _inbound_stream(self):
+        """Inbound deliveries at a constant rate."""
+        return self._poisson(self.config.inbound.rate_per_hour, self.rngs["inbound_arrivals"], "inbound")
+
+    def _submit_backlog(self) -> None:
+        """Create and submit one backlog order; its kind from the outbound_arrivals coin."""
+        inbound = self.rngs["outbound_arrivals"].random() < self.config.backlog.inbound_share
+        order = self.new_order("inbound" if inbound else "outbound")
+        self._open.add(order.id)
+        self.submit(order)
+
+    def _backlog_fill(self):
+        """Submit the initial backlog at t=0."""
+        yield self.env.timeout(0)
+        for _ in range(self.config.backlog.open_orders):
+            self._submit_backlog()
+
+    def _replay_stream(self):
+        """Submit the replayed orders at their times."""
+        for order in self._replay:
+            if self.horizon_s is not None and order.t > self.horizon_s:
+                return
+            yield self.env.timeout(order.t - self.env.now)
+            self.submit(order)
+
+
+def read_replay(path: Path, catalogue: SkuCatalogue) -> list[Order]:
+    """Orders from a CSV log ``t,order,sku,qty,kind``, sorted by t (ties in file order)."""
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as fh:
+            rows = list(_numbered_rows(csv.reader(fh)))
+    except OSError as err:
+        raise InputError(f"{path}: cannot read the order log: {err.strerror}") from None
+    if not rows:
+        raise InputError(f"{path}: the order log is empty (expected header {','.join(REPLAY_HEADER)})")
+    _check_header(path, rows[0][1])
+    if len(rows) == 1:
+        raise InputError(f"{path}: the order log has a header but no orders")
+    orders: dict[str, dict] = {}
+    for line, row in rows[1:]:
+        where = f"{path}, line {line}"
+        if len(row) != len(REPLAY_HEADER):
+            raise InputError(f"{where}: expected {len(REPLAY_HEADER)} fields, got {len(row)}")
+        t, oid, sku, qty, kind = (f.strip() for f in row)
+        t = _parse_t(where, t)
+        qty = _parse_qty(where, qty)
+        if not oid:
+            raise InputError(f"{where}: empty order id")
+        if kind not in KINDS:
+            raise InputError(f"{where}: unknown kind {kind!r} (expected outbound or inbound)")
+        if sku not in catalogue:
+            raise InputError(f"{where}: unknown sku {sku!r} (the catalogue has {catalogue.ids[0]}..{catalogue.ids[-1]})")
+        o = orders.setdefault(oid, {"t": t, "kind": kind, "lines": []})
+        if o["kind"] != kind:
+            raise InputError(f"{where}: order {oid} is {kind} here but {o['kind']} on an earlier line")
+        if kind == "inbound" and o["lines"]:
+            raise InputError(f"{where}: inbound order {oid} has more than one line")
+        if any(ln.sku == sku for ln in o["lines"]):
+            raise InputError(f"{where}: sku {sku} appears twice in order {oid}")
+        o["lines"].append(OrderLine(sku, qty))
+    out = [Order(oid, o["kind"], o["t"], tuple(o["lines"])) for oid, o in orders.items()]
+    return sorted(out, key=lambda o: o.t)
+
+
+def _numbered_rows(reader):
+    """Non-blank CSV rows with their (1-based) line numbers."""
+    for row in reader:
+        if any(f.strip() for f in row):
+            yield reader.line_num, row
+
+
+def _check_header(path: Path, header: list[str]) -> None:
+    """The header must be exactly t,order,sku,qty,kind."""
+    cols = [c.strip() for c in header]
+    if cols == REPLAY_HEADER:
+        return
+    missing = [c for c in REPLAY_HEADER if c not in cols]
+    extra = [c for c in cols if c not in REPLAY_HEADER]
+    what = "; ".join(filter(None, [missing and f"missing columns {', '.join(missing)}",
+                                   extra and f"extra columns {', '.join(extra)}"])) or "columns out of order"
+    raise InputError(f"{path}, line 1: bad header {','.join(cols)!r}: {what} (expected {','.join(REPLAY_HEADER)})")
+
+
+def _parse_t(where: str, text: str) -> float:
+    """An arrival time: a finite number >= 0."""
+    try:
+        t = float(text)
+    except ValueError:
+        raise InputError(f"{where}: t {text!r} is not a number") from None
+    if not math.isfinite(t) or t < 0:
+        raise InputError(f"{where}: t {text} must be a finite number >= 0")
+    return t
+
+
+def _parse_qty(where: str, text: str) -> int:
+    """A quantity: an integer >= 1."""
+    try:
+        qty = int(text)
+    except ValueError:
+        raise InputError(f"{where}: qty {text!r} is not an integer") from None
+    if qty < 1:
+        raise InputError(f"{where}: qty {qty} must be at least 1")
+    return qty

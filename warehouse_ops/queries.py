@@ -1,0 +1,147 @@
+"""Path queries for ``route``: MovingAI .scen and pairs CSV in, one result per query out."""
+from __future__ import annotations
+
+import csv
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from .distances import DistanceMaps
+from .errors import InputError
+from .layout import Cell, Layout
+
+RESULT_COLUMNS = ("sx", "sy", "gx", "gy", "length", "optimal", "success", "seconds")
+
+
+@dataclass
+class Query:
+    start: Cell
+    goal: Cell
+    where: str  # file and line, for messages
+
+
+@dataclass
+class Answer:
+    query: Query
+    path: list[Cell] | None
+    optimal: int
+    seconds: float
+
+    @property
+    def success(self) -> bool:
+        """A path that starts, ends and steps 4-connected through free cells."""
+        return self.path is not None
+
+    def row(self) -> dict:
+        s, g = self.query.start, self.query.goal
+        return {"sx": s[0], "sy": s[1], "gx": g[0], "gy": g[1],
+                "length": len(self.path) - 1 if self.path else -1, "optimal": self.optimal,
+                "success": self.success, "seconds": f"{self.seconds:.6f}"}
+
+
+def _check_cell(layout: Layout, cell: Cell, what: str, where: str) -> None:
+    if not (0 <= cell[0] < layout.width and 0 <= cell[1] < layout.height):
+        raise InputError(f"{where}: {what} ({cell[0]}, {cell[1]}) is off the "
+                         f"{layout.width}x{layout.height} map")
+    if not layout.is_free(cell):
+        raise InputError(f"{where}: {what} ({cell[0]}, {cell[1]}) is a blocked cell")
+
+
+def read_scen(path: str | Path, layout: Layout) -> list[Query]:
+    """Queries of a MovingAI .scen file (its octile optimum is ignored)."""
+    path = Path(path)
+    try:
+        lines = path.read_text().splitlines()
+    except OSError as err:
+        raise InputError(f"{path}: cannot read: {err.strerror}") from None
+    queries = []
+    for n, line in enumerate(lines, 1):
+        if not line.strip() or (n == 1 and line.lower().startswith("version")):
+            continue
+        parts = line.split("\t") if "\t" in line else line.split()
+        where = f"{path}, line {n}"
+        if len(parts) != 9:
+            raise InputError(f"{where}: expected 9 fields (bucket map width height sx sy gx gy optimal), got {len(parts)}")
+        try:
+            w, h, sx, sy, gx, gy = (int(v) for v in parts[2:8])
+        except ValueError:
+            raise InputError(f"{where}: width, height and coordinates must be integers") from None
+        if (w, h) != (layout.width, layout.height):
+            raise InputError(f"{where}: the scenario is for a {w}x{h} map, the map is {layout.width}x{layout.height}")
+        q = Query((sx, sy), (gx, gy), where)
+        _check_cell(layout, q.start, "start", where)
+        _check_cell(layout, q.goal, "goal", where)
+        queries.append(q)
+    if not queries:
+        raise InputError(f"{path}: no queries")
+    return queries
+
+
+def read_pairs(path: str | Path, layout: Layout) -> list[Query]:
+    """Queries of a CSV with header ``sx,sy,gx,gy``."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as err:
+        raise InputError(f"{path}: cannot read: {err.strerror}") from None
+    rows = list(csv.reader(text.splitlines()))
+    if not rows or [c.strip() for c in rows[0]] != ["sx", "sy", "gx", "gy"]:
+        raise InputError(f"{path}, line 1: the header must be sx,sy,gx,gy")
+    queries = []
+    for n, row in enumerate(rows[1:], 2):
+        if not row or not "".join(row).strip():
+            continue
+        where = f"{path}, line {n}"
+        if len(row) != 4:
+            raise InputError(f"{where}: expected 4 values, got {len(row)}")
+        try:
+            sx, sy, gx, gy = (int(v) for v in row)
+        except ValueError:
+            raise InputError(f"{where}: coordinates must be integers") from None
+        q = Query((sx, sy), (gx, gy), where)
+        _check_cell(layout, q.start, "start", where)
+        _check_cell(layout, q.goal, "goal", where)
+        queries.append(q)
+    if not queries:
+        raise InputError(f"{path}: no queries")
+    return queries
+
+
+def valid_path(layout: Layout, path: list[Cell], start: Cell, goal: Cell) -> bool:
+    """True if *path* runs start..goal through free cells in 4-connected unit steps."""
+    if not path or path[0] != start or path[-1] != goal:
+        return False
+    if not all(layout.is_free(c) for c in path):
+        return False
+    return all(abs(a[0] - b[0]) + abs(a[1] - b[1]) == 1 for a, b in zip(path, path[1:]))
+
+
+def answer(router, layout: Layout, queries: list[Query]) -> list[Answer]:
+    """Ask *router* every query, timing each; ``optimal`` from an independent BFS."""
+    truth = DistanceMaps(layout.free, max_maps=64)
+    answers = []
+    for q in queries:
+        t0 = time.perf_counter()
+        path = router.plan(q.start, q.goal)
+        dt = time.perf_counter() - t0
+        if path is not None and not valid_path(layout, path, q.start, q.goal):
+            path = None
+        answers.append(Answer(q, path, truth.distance(q.start, q.goal), dt))
+    return answers
+
+
+def write_results(answers: list[Answer], out) -> None:
+    """The CSV of CONTRACT, one row per query."""
+    writer = csv.DictWriter(out, fieldnames=RESULT_COLUMNS, lineterminator="\n")
+    writer.writeheader()
+    for a in answers:
+        writer.writerow(a.row())
+
+
+def write_paths(answers: list[Answer], out) -> None:
+    """One JSON object per query: start, goal, path, success."""
+    for a in answers:
+        out.write(json.dumps({"start": list(a.query.start), "goal": list(a.query.goal),
+                              "path": [list(c) for c in a.path] if a.path else [],
+                              "success": a.success}) + "\n")

@@ -1,0 +1,193 @@
+"""Run report data: plain frames and arrays computed from the event log and KPIs."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from warehouse_ops.kpis import cycle_times, robot_busy_s, sim_end
+
+KINDS = ("outbound", "inbound")
+
+KPI_INFO: dict[str, tuple[str, str]] = {
+    "orders_arrived": ("orders", "Outbound orders and inbound deliveries that arrived after the warm-up"),
+    "orders_completed": ("orders", "Orders arrived after the warm-up and completed by the end"),
+    "outbound_completed": ("orders", "Completed outbound orders"),
+    "inbound_completed": ("orders", "Completed inbound deliveries"),
+    "throughput_per_hour": ("orders/h", "Completed orders per hour of the measured window"),
+    "cycle_time_mean_s": ("s", "Mean time from an order's arrival to its completion"),
+    "cycle_time_p95_s": ("s", "95th percentile of the cycle time"),
+    "robot_utilization": ("share", "Share of robot time spent on tasks (assigned to done)"),
+    "travel_cells": ("cells", "Cells moved by all robots"),
+    "wait_s": ("s", "Robot seconds spent waiting in place"),
+    "blocked_moves": ("moves", "Robot moves refused because the next cell was taken"),
+    "near_misses": ("encounters", "Times a robot came within the protective distance of a human"),
+    "deadlocks": ("cycles", "Wait-for cycles detected (and broken)"),
+    "stockouts": ("events", "Picks that found no stock"),
+    "putaways_rejected": ("events", "Put-aways refused for lack of space"),
+    "units_picked": ("units", "Units taken from slots"),
+    "units_stored": ("units", "Units put into slots"),
+    "storage_utilization": ("share", "Stock at the end as a share of all slot capacity"),
+    "robots": ("robots", "Robots in the run"),
+    "sim_time_s": ("s", "Simulated time at the end of the run"),
+    "wall_time_s": ("s", "Real time the run took"),
+    "events": ("rows", "Rows in the event log"),
+}
+
+NICE_BINS_S = (1, 2, 5, 10, 15, 20, 30, 60, 120, 300, 600, 900, 1800, 3600, 7200, 14400, 21600, 43200, 86400)
+
+
+@dataclass
+class RunReportData:
+    """Everything the run report shows, as plain frames and arrays."""
+
+    kpis: pd.DataFrame
+    """one row per KPI: name, value, unit, description"""
+    throughput: pd.DataFrame
+    """per time bin and kind: bin_start_s, bin_end_s, kind, orders, per_hour"""
+    cycle: pd.DataFrame
+    """completed orders: order, kind, arrived, completed, cycle_s"""
+    utilisation: pd.DataFrame
+    """per robot: robot, busy_s, utilisation (share of the window)"""
+    robot_hold: np.ndarray
+    """HxW seconds robots held each cell within the window"""
+    human_hold: np.ndarray
+    """HxW seconds humans held each cell within the window"""
+    free: np.ndarray
+    """HxW bool, True = passable"""
+    meta: dict = field(default_factory=dict)
+    """scenario, seed, routing, slotting, version, sim_time_s, wall_time_s, ... """
+    warmup_s: float = 0.0
+    end_s: float = 0.0
+    bin_s: float = 1.0
+
+
+def kpi_table(kpis: dict) -> pd.DataFrame:
+    """The KPIs as rows with unit and description, CONTRACT order first."""
+    names = [k for k in KPI_INFO if k in kpis] + [k for k in kpis if k not in KPI_INFO]
+    return pd.DataFrame({
+        "name": names,
+        "value": pd.Series([kpis[k] for k in names], dtype=object),
+        "unit": [KPI_INFO.get(k, ("", ""))[0] for k in names],
+        "description": [KPI_INFO.get(k, ("", ""))[1] for k in names],
+    })
+
+
+def auto_bin_s(window_s: float, target: int = 60) -> float:
+    """A round bin width giving 40-120 bins over the window (closest to *target*)."""
+    fits = [b for b in NICE_BINS_S if 40 <= window_s / b <= 120]
+    if fits:
+        return float(min(fits, key=lambda b: abs(window_s / b - target)))
+    return max(window_s / target, 1e-9)
+
+
+def bin_edges(start: float, end: float, bin_s: float) -> np.ndarray:
+    """Bin edges from *start* to *end*; a last bin shorter than half a bin joins the one before."""
+    n = max(1, int(np.ceil((end - start) / bin_s - 1e-9)))
+    edges = start + bin_s * np.arange(n + 1, dtype=float)
+    edges[-1] = max(end, start + 1e-9)
+    if n > 1 and edges[-1] - edges[-2] < 0.5 * bin_s:
+        edges = np.delete(edges, -2)
+    return edges
+
+
+def throughput_frame(cycle: pd.DataFrame, edges: np.ndarray) -> pd.DataFrame:
+    """Completed orders per bin and kind, also as orders per hour of the bin's width."""
+    kinds = list(KINDS) + sorted(set(cycle["kind"].dropna().astype(str)) - set(KINDS))
+    width = np.diff(edges)
+    parts = []
+    for kind in kinds:
+        done = cycle.loc[cycle["kind"].astype(str) == kind, "completed"].to_numpy(float)
+        counts, _ = np.histogram(done, bins=edges)
+        parts.append(pd.DataFrame({
+            "bin_start_s": edges[:-1], "bin_end_s": edges[1:], "kind": kind,
+            "orders": counts.astype(int), "per_hour": counts / width * 3600.0,
+        }))
+    return pd.concat(parts, ignore_index=True)
+
+
+def utilisation_frame(busy: pd.Series, window_s: float) -> pd.DataFrame:
+    """Busy seconds and share of the window per robot, in robot-number order."""
+    out = pd.DataFrame({"robot": busy.index.astype(str), "busy_s": busy.to_numpy(float)})
+    num = pd.to_numeric(out["robot"].str.extract(r"(\d+)$")[0], errors="coerce")
+    out = out.assign(_n=num).sort_values(["_n", "robot"]).drop(columns="_n")
+    out["utilisation"] = out["busy_s"] / window_s if window_s > 0 else 0.0
+    return out.reset_index(drop=True)
+
+
+def _prefix_mask(agent: pd.Series, prefix: str) -> np.ndarray:
+    """Rows whose agent starts with *prefix* (per category when categorical)."""
+    if isinstance(agent.dtype, pd.CategoricalDtype):
+        hit = np.asarray(agent.cat.categories.astype(str).str.startswith(prefix), dtype=bool)
+        codes = agent.cat.codes.to_numpy()
+        return np.where(codes >= 0, hit[np.maximum(codes, 0)], False)
+    return agent.astype("string").str.startswith(prefix).fillna(False).to_numpy(bool)
+
+
+def cell_hold(events: pd.DataFrame, prefix: str, shape: tuple[int, int],
+              start: float, end: float) -> np.ndarray:
+    """Seconds the *prefix* agents held each cell: from spawn/move to their next move, within [start, end]."""
+    ev = events["event"]
+    mask = (ev == "move").to_numpy(bool) | (ev == "spawn").to_numpy(bool)
+    rows = events.loc[mask, ["t", "agent", "x", "y"]]
+    rows = rows[_prefix_mask(rows["agent"], prefix)]
+    h, w = shape
+    if rows.empty:
+        return np.zeros(shape, dtype=float)
+    nxt = rows.groupby("agent", observed=True, sort=False)["t"].shift(-1).to_numpy(float, na_value=np.nan)
+    t = rows["t"].to_numpy(float)
+    nxt = np.where(np.isnan(nxt), end, np.minimum(nxt, end))
+    dur = np.clip(nxt - np.maximum(t, start), 0.0, None)
+    x = rows["x"].to_numpy("float", na_value=np.nan)
+    y = rows["y"].to_numpy("float", na_value=np.nan)
+    ok = ~np.isnan(x) & ~np.isnan(y)
+    ok[ok] = (x[ok] >= 0) & (x[ok] < w) & (y[ok] >= 0) & (y[ok] < h)
+    flat = y[ok].astype(np.int64) * w + x[ok].astype(np.int64)
+    return np.bincount(flat, weights=dur[ok], minlength=h * w).reshape(shape)
+
+
+def busy_rows(events: pd.DataFrame) -> pd.DataFrame:
+    """The rows robot_busy_s reads (tasks, spawns, end, the last row), so it skips the bulk of moves."""
+    mask = np.array(events["event"].isin(["task_assigned", "task_done", "spawn", "end"]), dtype=bool)
+    if len(mask):
+        mask[-1] = True
+    return events[mask]
+
+
+def report_meta(meta: dict, kpis: dict, end_s: float, warmup_s: float) -> dict:
+    """The run's metadata with the keys the page shows filled in."""
+    policies = meta.get("policies") or {}
+    out = dict(meta)
+    out["scenario"] = meta.get("scenario") or meta.get("name") or "run"
+    out["routing"] = meta.get("routing") or policies.get("routing")
+    out["slotting"] = meta.get("slotting") or policies.get("slotting")
+    out.setdefault("seed", None)
+    out.setdefault("version", None)
+    out["sim_time_s"] = float(kpis.get("sim_time_s", end_s))
+    out["wall_time_s"] = meta.get("wall_time_s", kpis.get("wall_time_s"))
+    out["warmup_s"] = float(warmup_s)
+    return out
+
+
+def run_report_data(events: pd.DataFrame, kpis: dict, free: np.ndarray, meta: dict,
+                    warmup_s: float = 0.0, bin_s: float | None = None) -> RunReportData:
+    """Build the run report's data from the events DataFrame, its KPIs, the grid and metadata."""
+    free = np.asarray(free, dtype=bool)
+    end = sim_end(events)
+    window = max(end - warmup_s, 0.0)
+    bin_s = float(bin_s) if bin_s else auto_bin_s(max(window, 1e-9))
+    cycle = cycle_times(events, warmup_s)
+    return RunReportData(
+        kpis=kpi_table(kpis),
+        throughput=throughput_frame(cycle, bin_edges(warmup_s, end, bin_s)),
+        cycle=cycle,
+        utilisation=utilisation_frame(robot_busy_s(busy_rows(events), warmup_s), window),
+        robot_hold=cell_hold(events, "robot-", free.shape, warmup_s, end),
+        human_hold=cell_hold(events, "human-", free.shape, warmup_s, end),
+        free=free,
+        meta=report_meta(meta, kpis, end, warmup_s),
+        warmup_s=float(warmup_s),
+        end_s=end,
+        bin_s=bin_s,
+    )

@@ -1,0 +1,86 @@
+"""Pure plotly figure builders over RunReportData: no I/O."""
+from __future__ import annotations
+
+import numpy as np
+import plotly.graph_objects as go
+
+from .data import RunReportData
+
+COLOURS = {"outbound": "#1f77b4", "inbound": "#ff7f0e"}
+BLOCKED = "#9e9e9e"
+
+
+def _time_unit(span_s: float) -> tuple[float, str]:
+    """A divisor and label for a time axis spanning *span_s* seconds."""
+    if span_s > 3 * 3600:
+        return 3600.0, "h"
+    if span_s > 180:
+        return 60.0, "min"
+    return 1.0, "s"
+
+
+def _layout(fig: go.Figure, height: int = 360, **kw) -> go.Figure:
+    """The common look: white template, small margins, legend on top."""
+    fig.update_layout(template="plotly_white", height=height, margin=dict(l=60, r=20, t=30, b=50),
+                      legend=dict(orientation="h", y=1.02, yanchor="bottom", x=0), **kw)
+    return fig
+
+
+def throughput_figure(data: RunReportData) -> go.Figure:
+    """Completed orders per hour over simulated time, one line per order kind."""
+    df = data.throughput
+    div, unit = _time_unit(data.end_s)
+    fig = go.Figure()
+    for kind, g in df.groupby("kind", sort=False):
+        mid = (g["bin_start_s"] + g["bin_end_s"]) / 2 / div
+        fig.add_trace(go.Scatter(
+            x=mid, y=g["per_hour"], mode="lines", name=str(kind), line_shape="hvh",
+            line=dict(color=COLOURS.get(str(kind))), customdata=g["orders"],
+            hovertemplate="t=%{x:.1f} " + unit + "<br>%{y:.1f} orders/h (%{customdata} done)<extra>%{fullData.name}</extra>",
+        ))
+    return _layout(fig, xaxis_title=f"simulated time [{unit}]", yaxis_title="orders per hour",
+                   yaxis_rangemode="tozero")
+
+
+def cycle_time_figure(data: RunReportData) -> go.Figure:
+    """Histogram of cycle times, outbound and inbound overlaid."""
+    ct = data.cycle
+    fig = go.Figure()
+    for kind in ("outbound", "inbound"):
+        values = ct.loc[ct["kind"].astype(str) == kind, "cycle_s"].to_numpy(float)
+        fig.add_trace(go.Histogram(x=values, name=kind, opacity=0.6, nbinsx=50,
+                                   marker_color=COLOURS[kind]))
+    return _layout(fig, barmode="overlay", xaxis_title="cycle time [s]", yaxis_title="orders")
+
+
+def utilisation_figure(data: RunReportData) -> go.Figure:
+    """Busy share per robot as bars, with the fleet mean as a dashed line."""
+    u = data.utilisation
+    fig = go.Figure(go.Bar(x=u["robot"], y=u["utilisation"] * 100, name="busy",
+                           marker_color="#2ca02c", customdata=u["busy_s"],
+                           hovertemplate="%{x}: %{y:.1f}% (%{customdata:.0f} s)<extra></extra>"))
+    if len(u):
+        mean = float(u["utilisation"].mean() * 100)
+        fig.add_hline(y=mean, line_dash="dash", line_color="#333",
+                      annotation_text=f"mean {mean:.1f}%", annotation_position="top right")
+    return _layout(fig, xaxis_title="robot", yaxis_title="busy share of the window [%]",
+                   yaxis_range=[0, 100], showlegend=False)
+
+
+def occupancy_figure(data: RunReportData, who: str = "robots") -> go.Figure:
+    """Heatmap of seconds *who* (robots or humans) held each cell; blocked cells grey, (0,0) top-left."""
+    hold = data.robot_hold if who == "robots" else data.human_hold
+    z = np.where(data.free, hold, np.nan)
+    positive = z[np.isfinite(z) & (z > 0)]
+    zmax = float(np.percentile(positive, 99)) if positive.size else 1.0
+    h, w = z.shape
+    fig = go.Figure(go.Heatmap(
+        z=z, colorscale="Viridis", zmin=0, zmax=max(zmax, 1e-9), hoverongaps=False,
+        colorbar=dict(title="s"), hovertemplate="x=%{x}, y=%{y}<br>%{z:.1f} s<extra></extra>",
+    ))
+    height = int(min(900, max(300, 60 + 700 * h / max(w, 1))))
+    fig = _layout(fig, height=height, plot_bgcolor=BLOCKED)
+    fig.update_xaxes(title="x", range=[-0.5, w - 0.5], constrain="domain", showgrid=False, zeroline=False)
+    fig.update_yaxes(title="y", range=[h - 0.5, -0.5], scaleanchor="x", scaleratio=1,
+                     constrain="domain", showgrid=False, zeroline=False)
+    return fig

@@ -1,0 +1,62 @@
+"""``astar``: networkx A* over the grid graph with a cached exact-distance heuristic.
+
+The heuristic is the goal's BFS distance map (computed once per goal and
+kept). With no cells to avoid that heuristic is exact, and A* then expands
+only cells of a shortest path: we return that path directly by descending the
+map, which is what A* would find. With cells to avoid (a robot re-planning
+around a blocker) networkx ``astar_path`` runs on the grid graph with those
+cells cut out, still guided by the same admissible heuristic.
+"""
+from __future__ import annotations
+
+import networkx as nx
+
+from ..distances import DistanceMaps
+from ..layout import Cell, Layout
+from .base import register
+
+
+def grid_graph(layout: Layout) -> nx.Graph:
+    """The 4-connected graph of free cells, nodes (x, y)."""
+    g = nx.Graph()
+    g.add_nodes_from(layout.free_cells)
+    for x, y in layout.free_cells:
+        for nb in ((x + 1, y), (x, y + 1)):
+            if layout.is_free(nb):
+                g.add_edge((x, y), nb)
+    return g
+
+
+@register("astar")
+class AStarRouter:
+    """Shortest paths; waits and re-plans around blockers (the weak baseline)."""
+
+    def __init__(self, layout: Layout, distances: DistanceMaps, policy_dir: str | None = None):
+        self.layout = layout
+        self.distances = distances
+        self._graph: nx.Graph | None = None
+
+    @property
+    def graph(self) -> nx.Graph:
+        if self._graph is None:
+            self._graph = grid_graph(self.layout)
+        return self._graph
+
+    def plan(self, start: Cell, goal: Cell, avoid: frozenset[Cell] = frozenset()) -> list[Cell] | None:
+        """A shortest path from *start* to *goal* not entering *avoid*."""
+        if not avoid:
+            return self.distances.path(start, goal)
+        dmap = self.distances.to(goal)
+        if dmap[start[1], start[0]] < 0 or goal in avoid:
+            return None
+
+        def weight(u, v, _):
+            return None if v in avoid else 1
+
+        def heuristic(u, _):
+            return int(dmap[u[1], u[0]])
+
+        try:
+            return nx.astar_path(self.graph, start, goal, heuristic=heuristic, weight=weight)
+        except nx.NetworkXNoPath:
+            return None

@@ -1,0 +1,89 @@
+"""One run: scenario -> layout and streams -> SimPy processes -> event log -> KPIs."""
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from .errors import InputError
+from .eventlog import EventLog, read_events, read_metadata, to_frame
+from .kpis import compute_kpis
+from .layout import Layout, parse_layout_text, read_layout_file
+from .scenario import Scenario
+from .world import World
+
+
+def build_layout(scenario: Scenario) -> Layout:
+    """The scenario's grid, from a map file, inline text or the generator."""
+    cfg = scenario.layout
+    if cfg.map is not None:
+        return read_layout_file(scenario.path(cfg.map), slot_capacity=cfg.slot_capacity,
+                                outbound_stations=cfg.outbound_stations,
+                                inbound_stations=cfg.inbound_stations)
+    if cfg.text is not None:
+        return parse_layout_text(cfg.text, f"{scenario.name}: layout.text", slot_capacity=cfg.slot_capacity)
+    from .generate import generate_layout_text
+    return parse_layout_text(generate_layout_text(cfg.generate), f"{scenario.name}: layout.generate",
+                             slot_capacity=cfg.slot_capacity)
+
+
+@dataclass
+class RunResult:
+    """What a run leaves behind."""
+    layout: Layout
+    world: World
+    kpis: dict
+    wall_time_s: float
+    events_path: Path | None
+    log: EventLog
+
+    def events(self):
+        """The event log as a DataFrame."""
+        return read_events(self.events_path) if self.events_path else to_frame(self.log.table())
+
+
+def _progress(world: World, duration: float):
+    """Process: a tqdm bar over simulated time (only on a terminal)."""
+    from tqdm import tqdm
+    bar = tqdm(total=round(duration), unit="sim s", file=sys.stderr, leave=False)
+    step = max(duration / 200.0, 1.0)
+    while world.env.now + step <= duration:
+        yield world.env.timeout(step)
+        bar.update(round(world.env.now) - bar.n)
+    bar.close()
+
+
+def simulate(scenario: Scenario, events_path: str | Path | None = None,
+             policy_dirs: dict[str, str] | None = None, progress: bool | None = None,
+             layout: Layout | None = None) -> RunResult:
+    """Run *scenario* for its duration; the log goes to *events_path* (or memory)."""
+    layout = layout or build_layout(scenario)
+    if scenario.robots.count and not layout.stations:
+        raise InputError(f"{layout.source}: the layout has no station")
+    log = EventLog(events_path)
+    started = time.perf_counter()
+    world = World(scenario, layout, log, policy_dirs)
+    try:
+        world.start()
+    except ValueError as err:
+        raise InputError(f"{scenario.name}: {err}") from None
+    if progress is None:
+        progress = sys.stderr.isatty()
+    if progress:
+        world.env.process(_progress(world, scenario.duration_s))
+    world.env.run(until=scenario.duration_s)
+    log.add(scenario.duration_s, "end")
+    wall = time.perf_counter() - started
+    log.metadata["wall_time_s"] = f"{wall:.6f}"
+    log.metadata["seed"] = str(scenario.seed)
+    log.close()
+    frame = read_events(events_path) if events_path else to_frame(log.table())
+    kpis = compute_kpis(frame, scenario.warmup_s, wall)
+    return RunResult(layout, world, kpis, wall, Path(events_path) if events_path else None, log)
+
+
+def kpis_from_log(path: str | Path, warmup_s: float = 0.0) -> dict:
+    """Recompute the KPIs of a finished run from its ``events.parquet`` alone."""
+    wall = read_metadata(path).get("wall_time_s")
+    return compute_kpis(read_events(path), warmup_s, float(wall) if wall else None)

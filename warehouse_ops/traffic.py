@@ -1,0 +1,102 @@
+"""Cell holding and the near-miss watch.
+
+Every agent holds its cell as a SimPy ``Resource(capacity=1)`` request; it
+takes the next cell before it lets go of the current one, so no two agents
+share a cell and no two swap. A taken cell is waited for up to a patience,
+then the move counts as ``blocked``.
+"""
+from __future__ import annotations
+
+import simpy
+
+from .eventlog import EventLog
+from .layout import Cell
+
+
+class Traffic:
+    """Who holds which cell, and which robot is near which human."""
+
+    def __init__(self, env: simpy.Environment, log: EventLog, protective_distance: int = 1):
+        self.env = env
+        self.log = log
+        self.radius = protective_distance
+        self.holder: dict[Cell, str] = {}
+        self.position: dict[str, Cell] = {}
+        self.humans: set[str] = set()
+        self._cells: dict[Cell, simpy.Resource] = {}
+        self._held: dict[str, simpy.resources.resource.Request] = {}
+        self._near: dict[str, set[str]] = {}
+
+    def resource(self, cell: Cell) -> simpy.Resource:
+        """The capacity-1 resource of *cell* (made on first use)."""
+        res = self._cells.get(cell)
+        if res is None:
+            res = self._cells[cell] = simpy.Resource(self.env, capacity=1)
+        return res
+
+    def place(self, agent: str, cell: Cell, human: bool = False) -> None:
+        """Put *agent* on a free *cell* at the start."""
+        req = self.resource(cell).request()
+        if not req.triggered:
+            raise ValueError(f"cannot place {agent} on taken cell {cell}")
+        self._held[agent] = req
+        self.holder[cell] = agent
+        self.position[agent] = cell
+        self._near[agent] = set()
+        if human:
+            self.humans.add(agent)
+        self.log.add(self.env.now, "spawn", agent, cell[0], cell[1])
+        self._watch(agent)
+
+    def enter(self, agent: str, cell: Cell, patience: float, until: simpy.Event | None = None):
+        """Process: move *agent* into the adjacent *cell*; returns True if it moved.
+
+        Waits up to *patience* (or until *until* fires) for a taken cell.
+        """
+        req = self.resource(cell).request()
+        if not req.triggered:
+            x, y = self.position[agent]
+            self.log.add(self.env.now, "wait", agent, x, y, other=self.holder.get(cell))
+            events = [req, self.env.timeout(patience)]
+            if until is not None:
+                events.append(until)
+            yield self.env.any_of(events)
+            if not req.triggered:
+                req.cancel()
+                if until is None or not until.triggered:
+                    self.log.add(self.env.now, "blocked", agent, x, y, other=self.holder.get(cell))
+                return False
+        old = self.position[agent]
+        self.resource(old).release(self._held[agent])
+        del self.holder[old]
+        self._held[agent] = req
+        self.holder[cell] = agent
+        self.position[agent] = cell
+        self.log.move(self.env.now, agent, cell[0], cell[1])
+        self._watch(agent)
+        return True
+
+    def _watch(self, agent: str) -> None:
+        """Log a near miss for each robot-human pair that came within the protective distance."""
+        if self.radius <= 0 or not self.humans:
+            return
+        x, y = self.position[agent]
+        is_human = agent in self.humans
+        r = self.radius
+        now_near = set()
+        for dy in range(-r, r + 1):
+            for dx in range(-r, r + 1):
+                other = self.holder.get((x + dx, y + dy))
+                if other is not None and other != agent and (other in self.humans) != is_human:
+                    now_near.add(other)
+        before = self._near[agent]
+        for other in now_near - before:
+            self._near[other].add(agent)
+            robot, human = (other, agent) if is_human else (agent, other)
+            rx, ry = self.position[robot]
+            hx, hy = self.position[human]
+            self.log.add(self.env.now, "near_miss", robot, rx, ry, other=human,
+                         value=float(max(abs(rx - hx), abs(ry - hy))))
+        for other in before - now_near:
+            self._near[other].discard(agent)
+        self._near[agent] = now_near

@@ -1,0 +1,221 @@
+"""The wired model of one run: layout, stock, traffic, policies and processes."""
+from __future__ import annotations
+
+import numpy as np
+import simpy
+
+from .agents.humans import Human
+from .agents.robots import Robot
+from .dispatch import Dispatcher
+from .distances import DistanceMaps
+from .eventlog import EventLog
+from .layout import Cell, Layout
+from .orders import Order, OrderSource, SkuCatalogue
+from .routing import make_router
+from .scenario import Scenario
+from .slotting import SlotContext, make_slotter
+from .storage import Storage
+from .tasks import Task
+from .traffic import Traffic
+
+STREAMS = ("outbound_arrivals", "outbound_lines", "inbound_arrivals", "inbound_lines",
+           "initial_stock", "robots", "humans", "slotting", "service", "placement")
+MAX_WAYPOINTS = 256
+
+
+def spawn_streams(seed: int) -> dict[str, np.random.Generator]:
+    """One child generator per random stream, from one SeedSequence (order fixed for CRN)."""
+    children = np.random.SeedSequence(seed).spawn(len(STREAMS))
+    return {name: np.random.default_rng(child) for name, child in zip(STREAMS, children)}
+
+
+def home_cells(layout: Layout, distances: DistanceMaps, n: int) -> list[Cell]:
+    """*n* robot homes: the layout's ``H`` cells, then derived ones.
+
+    Derived homes are free cells that are no station, slot access or
+    neighbour of a station, preferring open floor (most free 8-neighbours)
+    near the outbound stations, and never 4-adjacent to another home.
+    """
+    homes = list(layout.homes[:n])
+    if len(homes) == n:
+        return homes
+    taken = set(homes)
+    banned = set(layout.station_cells) | set(layout.access_cells)
+    for c in layout.station_cells:
+        banned.update(layout.neighbours(c))
+    anchor = (layout.stations_of("outbound") or layout.stations)[0].cells[0]
+    dmap = distances.to(anchor)
+    def openness(c):
+        x, y = c
+        return sum(layout.is_free((x + dx, y + dy)) for dx in (-1, 0, 1) for dy in (-1, 0, 1))
+    cands = [c for c in layout.free_cells if c not in banned and c not in taken and dmap[c[1], c[0]] >= 0]
+    cands.sort(key=lambda c: (-openness(c), int(dmap[c[1], c[0]]), c[1], c[0]))
+    for relax in (False, True):
+        for c in cands:
+            if len(homes) == n:
+                return homes
+            if c in taken or (not relax and any(nb in taken for nb in layout.neighbours(c))):
+                continue
+            homes.append(c)
+            taken.add(c)
+    raise ValueError(f"the layout has room for {len(homes)} robots, not {n}")
+
+
+def queue_point(layout: Layout, distances: DistanceMaps, cells: tuple[Cell, ...]) -> Cell:
+    """Where robots wait for a station: an open free cell two steps from it (one if none)."""
+    best = None
+    for want in (2, 1):
+        for c in layout.free_cells:
+            if c in layout.station_cells:
+                continue
+            d = min(distances.distance(c, s) for s in cells)
+            if d == want:
+                key = (-len(layout.neighbours(c)), c[1], c[0])
+                if best is None or key < best[0]:
+                    best = (key, c)
+        if best:
+            return best[1]
+    return cells[0]
+
+
+class World:
+    """Everything one simulation run shares; processes get it passed in."""
+
+    def __init__(self, scenario: Scenario, layout: Layout, log: EventLog,
+                 policy_dirs: dict[str, str] | None = None):
+        self.config = scenario
+        self.layout = layout
+        self.log = log
+        self.env = simpy.Environment()
+        self.rng = spawn_streams(scenario.seed)
+        self.distances = DistanceMaps(layout.free)
+        policy_dirs = policy_dirs or {}
+        self.router = make_router(scenario.policies.routing, layout, self.distances, policy_dirs.get("routing"))
+        self.storage = Storage(layout)
+        self.catalogue = SkuCatalogue(scenario.storage)
+        context = SlotContext(self.storage, self.distances,
+                              [c for s in layout.stations_of("outbound") for c in s.cells],
+                              self.catalogue.rank, len(self.catalogue.ids), self.rng["slotting"])
+        self.slotter = make_slotter(scenario.policies.slotting, context, policy_dirs.get("slotting"))
+        self.traffic = Traffic(self.env, log, scenario.safety.protective_distance)
+        self.dispatcher = Dispatcher(self, scenario.robots.dispatch)
+        self.station_cells = {s.id: simpy.Store(self.env) for s in layout.stations}
+        for s in layout.stations:
+            self.station_cells[s.id].items.extend(s.cells)
+        self.queue_points = {s.id: queue_point(layout, self.distances, s.cells) for s in layout.stations}
+        self.open_lines: dict[str, int] = {}
+        self.orders: dict[str, Order] = {}
+        self._station_load = {s.id: 0 for s in layout.stations}
+        self.source = OrderSource(self.env, scenario.orders, self.catalogue,
+                                  {k: self.rng[k] for k in STREAMS[:4]}, self.submit_order,
+                                  base_dir=scenario.base_dir, horizon_s=scenario.duration_s)
+
+    def start(self) -> None:
+        """Log the slots and stock, place the agents, start every process."""
+        self._stock_slots()
+        homes = home_cells(self.layout, self.distances, self.config.robots.count)
+        robot_seeds = self.rng["robots"].bit_generator.seed_seq.spawn(len(homes))
+        for i, (home, ss) in enumerate(zip(homes, robot_seeds)):
+            robot = Robot(self, i, home, np.random.default_rng(ss))
+            self.traffic.place(robot.name, home)
+            self.env.process(robot.run())
+        self._start_humans(set(homes))
+        self.source.start()
+
+    def _stock_slots(self) -> None:
+        """Initial stock: each slot filled to ``initial_fill`` with one SKU drawn by popularity."""
+        rng, log = self.rng["initial_stock"], self.log
+        fill = self.config.storage.initial_fill
+        skus = self.catalogue.sample(rng, len(self.storage.slots)) if self.storage.slots else []
+        for i, slot in enumerate(self.storage.slots):
+            log.add(0.0, "slot", None, *slot.access, slot=slot.id, qty=slot.capacity)
+            qty = int(slot.capacity * fill)
+            if qty:
+                self.storage.stock(i, skus[i], qty)
+                log.add(0.0, "stock", None, *slot.access, slot=slot.id, qty=qty, sku=skus[i])
+
+    def _start_humans(self, taken: set[Cell]) -> None:
+        """Place humans on random free cells and start their walks."""
+        n = self.config.humans.count
+        if not n:
+            return
+        rng = self.rng["placement"]
+        walk = list(self.layout.walkways) or [c for c in self.layout.free_cells if c not in self.layout.station_cells]
+        anchor = self.layout.stations[0].cells[0]
+        dmap = self.distances.to(anchor)
+        walk = [c for c in walk if dmap[c[1], c[0]] >= 0]
+        waypoints = [walk[i] for i in sorted(rng.choice(len(walk), min(MAX_WAYPOINTS, len(walk)), replace=False))]
+        spots = [c for c in walk if c not in taken]
+        if len(spots) < n:
+            raise ValueError(f"no room for {n} humans")
+        starts = rng.choice(len(spots), n, replace=False)
+        seeds = self.rng["humans"].bit_generator.seed_seq.spawn(n)
+        for i in range(n):
+            human = Human(self, i, waypoints, np.random.default_rng(seeds[i]))
+            self.traffic.place(human.name, spots[int(starts[i])], human=True)
+            self.env.process(human.run())
+
+    def service_time(self, mean_s: float) -> float:
+        """A gamma-distributed service time with the scenario's coefficient of variation."""
+        cv = self.config.stations.service_cv
+        if mean_s <= 0 or cv <= 0:
+            return mean_s
+        k = 1.0 / cv ** 2
+        return float(self.rng["service"].gamma(k, mean_s / k))
+
+    def _station_for(self, kind: str):
+        """The least-loaded station of *kind* (first on ties)."""
+        stations = self.layout.stations_of(kind)
+        if not stations:
+            return None
+        return min(stations, key=lambda s: self._station_load[s.id] / s.capacity)
+
+    def submit_order(self, order: Order) -> None:
+        """An order arrives: log it, make its tasks (or reject them)."""
+        now, log = self.env.now, self.log
+        log.add(now, "order_arrived", order=order.id, kind=order.kind, qty=len(order.lines))
+        self.orders[order.id] = order
+        tasks = []
+        if order.kind == "outbound":
+            station = self._station_for("outbound")
+            dmap = self.distances.to(station.cells[0]) if station else None
+            for line in order.lines:
+                choice = self.storage.choose_pick(line.sku, line.qty, dmap) if station else None
+                if choice is None:
+                    log.add(now, "stockout", order=order.id, sku=line.sku, qty=line.qty)
+                    continue
+                i, qty = choice
+                if qty < line.qty:
+                    log.add(now, "stockout", order=order.id, sku=line.sku, qty=line.qty - qty)
+                self.storage.reserve_pick(i, line.sku, qty)
+                tasks.append(Task(order.id, "pick", line.sku, qty, i, station))
+        else:
+            station = self._station_for("inbound")
+            line = order.lines[0]
+            i = self.slotter.choose(line.sku, line.qty, station.cells[0]) if station else None
+            if i is None:
+                log.add(now, "putaway_rejected", order=order.id, sku=line.sku, qty=line.qty)
+            else:
+                self.storage.reserve_put(i, line.qty)
+                tasks.append(Task(order.id, "putaway", line.sku, line.qty, i, station))
+        if not tasks:
+            del self.orders[order.id]
+            self.source.completed(order)
+            return
+        self.open_lines[order.id] = len(tasks)
+        for task in tasks:
+            self._station_load[task.station.id] += 1
+            self.dispatcher.submit(task)
+
+    def task_done(self, task: Task) -> None:
+        """A robot finished a task; complete its order when it was the last one."""
+        self._station_load[task.station.id] -= 1
+        self.open_lines[task.order] -= 1
+        if self.open_lines[task.order] == 0:
+            del self.open_lines[task.order]
+            self._complete(self.orders[task.order])
+
+    def _complete(self, order: Order) -> None:
+        self.log.add(self.env.now, "order_completed", order=order.id, kind=order.kind)
+        del self.orders[order.id]
+        self.source.completed(order)
