@@ -63,18 +63,12 @@ def home_cells(layout: Layout, distances: DistanceMaps, n: int) -> list[Cell]:
 
 def queue_point(layout: Layout, distances: DistanceMaps, cells: tuple[Cell, ...]) -> Cell:
     """Where robots wait for a station: an open free cell two steps from it (one if none)."""
-    best = None
+    dist = np.min([distances.to(c) for c in cells], axis=0)
     for want in (2, 1):
-        for c in layout.free_cells:
-            if c in layout.station_cells:
-                continue
-            d = min(distances.distance(c, s) for s in cells)
-            if d == want:
-                key = (-len(layout.neighbours(c)), c[1], c[0])
-                if best is None or key < best[0]:
-                    best = (key, c)
-        if best:
-            return best[1]
+        ys, xs = np.nonzero(dist == want)
+        cands = [(x, y) for x, y in zip(xs.tolist(), ys.tolist()) if (x, y) not in layout.station_cells]
+        if cands:
+            return min(cands, key=lambda c: (-len(layout.neighbours(c)), c[1], c[0]))
     return cells[0]
 
 
