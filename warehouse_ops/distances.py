@@ -28,55 +28,94 @@ def grid_csr(free: np.ndarray):
     cols += [idx[:, 1:][right], idx[1:, :][down]]
     r = np.concatenate(rows)
     c = np.concatenate(cols)
-    data = np.ones(2 * len(r), dtype=np.int8)
+    data = np.ones(2 * len(r), dtype=np.float64)
     return sparse.csr_matrix((data, (np.concatenate([r, c]), np.concatenate([c, r]))), shape=(h * w, h * w))
 
 
+def bfs_levels(order: np.ndarray, pred: np.ndarray, n: int) -> np.ndarray:
+    """Distances from a BFS order and its predecessors (-1 where unreached).
+
+    In BFS order the parents' positions never decrease, so each level is the
+    run of nodes whose parents lie in the level before; one search per level.
+    """
+    pos = np.empty(n, dtype=np.int64)
+    pos[order] = np.arange(len(order))
+    parent_pos = np.empty(len(order), dtype=np.int64)
+    parent_pos[0] = -1
+    parent_pos[1:] = pos[pred[order[1:]]]
+    bounds = [0, 1]
+    while bounds[-1] < len(order):
+        bounds.append(int(np.searchsorted(parent_pos, bounds[-1], side="left")))
+    sizes = np.diff(bounds)
+    dist = np.full(n, UNREACHABLE, dtype=np.int32)
+    dist[order] = np.repeat(np.arange(len(sizes), dtype=np.int32), sizes)
+    return dist
+
+
 class DistanceMaps:
-    """Exact BFS distance maps to goal cells, computed once and kept (LRU)."""
+    """Exact BFS shortest-path trees and distance maps to goal cells, kept per goal (LRU).
+
+    A goal's tree gives the next cell towards it from every cell, so a path is
+    a walk up the tree; its distance map is derived from the same BFS when a
+    distance is asked for.
+    """
 
     def __init__(self, free: np.ndarray, max_maps: int = 4096):
         self.free = free
         self.height, self.width = free.shape
         self.max_maps = max_maps
         self._csr = grid_csr(free)
-        self._maps: OrderedDict[Cell, np.ndarray] = OrderedDict()
+        self._trees: OrderedDict[Cell, tuple] = OrderedDict()
+        self.computed = 0
+
+    def _tree(self, goal: Cell) -> tuple:
+        """(BFS order, predecessors, predecessors as a memoryview, distance map or None)."""
+        entry = self._trees.get(goal)
+        if entry is not None:
+            self._trees.move_to_end(goal)
+            return entry
+        from scipy.sparse.csgraph import breadth_first_order
+        x, y = goal
+        n = self.height * self.width
+        if not (0 <= x < self.width and 0 <= y < self.height) or not self.free[y, x]:
+            order, pred = np.array([], dtype=np.int32), np.full(n, -9999, dtype=np.int32)
+        else:
+            order, pred = breadth_first_order(self._csr, y * self.width + x, directed=True,
+                                              return_predecessors=True)
+            pred = pred.astype(np.int32)
+        entry = [order, pred, memoryview(pred), None]
+        self._trees[goal] = entry
+        self.computed += 1
+        if len(self._trees) > self.max_maps:
+            self._trees.popitem(last=False)
+        return entry
 
     def to(self, goal: Cell) -> np.ndarray:
         """Distance of every cell to *goal*, shape (height, width); -1 unreachable."""
-        m = self._maps.get(goal)
-        if m is not None:
-            self._maps.move_to_end(goal)
-            return m
-        from scipy.sparse.csgraph import shortest_path
-        x, y = goal
-        d = shortest_path(self._csr, unweighted=True, indices=y * self.width + x)
-        m = np.where(np.isinf(d), UNREACHABLE, d).astype(np.int32).reshape(self.height, self.width)
-        if not self.free[y, x]:
-            m[:] = UNREACHABLE
-        m.flags.writeable = False
-        self._maps[goal] = m
-        if len(self._maps) > self.max_maps:
-            self._maps.popitem(last=False)
-        return m
+        entry = self._tree(goal)
+        if entry[3] is None:
+            if len(entry[0]):
+                dist = bfs_levels(entry[0], entry[1], self.height * self.width)
+            else:
+                dist = np.full(self.height * self.width, UNREACHABLE, dtype=np.int32)
+            dist = dist.reshape(self.height, self.width)
+            dist.flags.writeable = False
+            entry[3] = dist
+        return entry[3]
 
     def distance(self, start: Cell, goal: Cell) -> int:
         """Shortest 4-connected length from *start* to *goal*, or -1."""
         return int(self.to(goal)[start[1], start[0]])
 
     def path(self, start: Cell, goal: Cell) -> list[Cell] | None:
-        """A shortest path start..goal (both included) by descending the goal's map."""
-        m = self.to(goal)
-        x, y = start
-        d = int(m[y, x])
-        if d < 0:
+        """A shortest path start..goal (both included), walked up the goal's tree."""
+        _, _, nxt, _ = self._tree(goal)
+        w = self.width
+        i, end = start[1] * w + start[0], goal[1] * w + goal[0]
+        if i != end and nxt[i] < 0:
             return None
         path = [start]
-        h, w = self.height, self.width
-        while d > 0:
-            for nx, ny in ((x, y - 1), (x, y + 1), (x - 1, y), (x + 1, y)):
-                if 0 <= nx < w and 0 <= ny < h and m[ny, nx] == d - 1:
-                    x, y, d = nx, ny, d - 1
-                    path.append((x, y))
-                    break
+        while i != end:
+            i = nxt[i]
+            path.append((i % w, i // w))
         return path

@@ -77,7 +77,7 @@ def orders_once(df: pd.DataFrame) -> list[str]:
     arr = df[df["event"] == "order_arrived"].groupby("order", observed=True)["t"].min()
     done = df[df["event"] == "order_completed"]
     out = [f"order {o} completes {n} times" for o, n in done["order"].value_counts().items() if n > 1][:5]
-    t_arr = done["order"].map(arr)
+    t_arr = done["order"].astype(object).map(arr.to_dict()).astype(float)
     bad = done[t_arr.isna() | (done["t"] < t_arr)]
     out += [f"order {r.order} completes at {r.t:.3f} before it arrived" for r in bad.head(5).itertuples()]
     return out

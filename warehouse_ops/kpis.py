@@ -72,8 +72,8 @@ def slot_fill(df: pd.DataFrame) -> pd.DataFrame:
         return e.groupby(e["slot"].astype(str))["qty"].sum()
     start = per_slot("stock")
     delta = per_slot("drop").sub(per_slot("pick"), fill_value=0)
-    slots["fill_start"] = slots["slot"].map(start).fillna(0).astype(int)
-    slots["fill_end"] = (slots["fill_start"] + slots["slot"].map(delta).fillna(0)).astype(int)
+    slots["fill_start"] = slots["slot"].map(start.to_dict()).astype(float).fillna(0).astype(int)
+    slots["fill_end"] = (slots["fill_start"] + slots["slot"].map(delta.to_dict()).astype(float).fillna(0)).astype(int)
     return slots.reset_index(drop=True)
 
 

@@ -75,7 +75,7 @@ def simulate(scenario: Scenario, events_path: str | Path | None = None,
     world.env.run(until=scenario.duration_s)
     log.add(scenario.duration_s, "end")
     wall = time.perf_counter() - started
-    log.metadata["wall_time_s"] = f"{wall:.6f}"
+    log.metadata["wall_time_s"] = repr(wall)
     log.metadata["seed"] = str(scenario.seed)
     log.close()
     frame = read_events(events_path) if events_path else to_frame(log.table())

@@ -30,6 +30,8 @@ class Traffic:
         self.humans: set[str] = set()
         self._queue: dict[Cell, deque] = defaultdict(deque)
         self._near: dict[str, set[str]] = {}
+        self._waits: dict[str, Cell] = {}
+        self._parked: dict[str, simpy.Event] = {}
 
     def place(self, agent: str, cell: Cell, human: bool = False) -> None:
         """Put *agent* on a free *cell* at the start."""
@@ -52,13 +54,18 @@ class Traffic:
             x, y = self.position[agent]
             holder = self.holder[cell]
             self.log.add(self.env.now, "wait", agent, x, y, other=holder)
+            nudge = self._parked.get(holder)
+            if nudge is not None and not nudge.triggered:
+                nudge.succeed()
             granted = self.env.event()
             ticket = (agent, granted)
             self._queue[cell].append(ticket)
+            self._waits[agent] = cell
             events = [granted, self.env.timeout(patience)]
             if until is not None:
                 events.append(until)
             yield self.env.any_of(events)
+            del self._waits[agent]
             if not granted.triggered:
                 self._queue[cell].remove(ticket)
                 if until is None or not until.triggered:
@@ -72,6 +79,33 @@ class Traffic:
         self.log.move(self.env.now, agent, cell[0], cell[1])
         self._watch(agent)
         return True
+
+    def park(self, agent: str) -> simpy.Event:
+        """*agent* stands idle; the event fires when someone waits for its cell."""
+        nudge = self._parked[agent] = self.env.event()
+        return nudge
+
+    def unpark(self, agent: str) -> None:
+        """*agent* is busy again."""
+        self._parked.pop(agent, None)
+
+    def wait_cycle(self, agent: str, cell: Cell, limit: int = 64) -> list[str] | None:
+        """The agents of a wait-for cycle through *agent* (who wants *cell*), if there is one.
+
+        Follows holder -> the cell that holder waits for -> its holder ... The
+        other members must still be waiting; *agent* itself just gave up.
+        """
+        chain = [agent]
+        holder = self.holder.get(cell)
+        while holder is not None and len(chain) <= limit:
+            if holder == agent:
+                return chain
+            if holder in chain:
+                return None
+            chain.append(holder)
+            wanted = self._waits.get(holder)
+            holder = self.holder.get(wanted) if wanted is not None else None
+        return None
 
     def _release(self, cell: Cell) -> None:
         """Free *cell*, handing it at once to the first agent waiting for it."""

@@ -98,6 +98,7 @@ class World:
             self.station_cells[s.id].items.extend(s.cells)
         self.queue_points = {s.id: queue_point(layout, self.distances, s.cells) for s in layout.stations}
         self.open_lines: dict[str, int] = {}
+        self.deadlocks_seen: dict[frozenset, float] = {}
         self.orders: dict[str, Order] = {}
         self._station_load = {s.id: 0 for s in layout.stations}
         self.source = OrderSource(self.env, scenario.orders, self.catalogue,

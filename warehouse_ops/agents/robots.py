@@ -29,8 +29,15 @@ class Robot:
         while True:
             w.dispatcher.robot_idle(self)
             get = self.inbox.get()
-            if not get.triggered and self.needs_to_park():
-                yield from self.travel(self.home, until=get)
+            while not get.triggered:
+                if self.needs_to_park():
+                    yield from self.travel(self.home, until=get)
+                    continue
+                nudge = w.traffic.park(self.name)
+                yield get | nudge
+                w.traffic.unpark(self.name)
+                if not get.triggered:
+                    yield from self.step_aside(until=get)
             task = yield get
             yield from self.serve(task)
 
@@ -96,7 +103,7 @@ class Robot:
             if until is not None and until.triggered:
                 return
             if path is None or i >= len(path):
-                yield from self.step_aside(goal, until)
+                yield from self.step_aside(until)
                 path, i = router.plan(self.cell, goal), 1
                 continue
             nxt = path[i]
@@ -107,6 +114,9 @@ class Robot:
                 yield w.env.timeout(step_s)
             elif until is not None and until.triggered:
                 return
+            elif self.break_deadlock(nxt, until):
+                yield from self.step_aside(until, avoid=nxt)
+                path, i = router.plan(self.cell, goal), 1
             elif nxt != goal:
                 x, y = self.cell
                 w.log.add(w.env.now, "replan", self.name, x, y, other=traffic.holder.get(nxt))
@@ -119,10 +129,25 @@ class Robot:
             self.release_on_leave = None
             store.put(cell)
 
-    def step_aside(self, goal: Cell, until: simpy.Event | None):
-        """Process: no way round: move to a random free neighbour, or wait a moment."""
+    def break_deadlock(self, wanted: Cell, until: simpy.Event | None) -> bool:
+        """If waiting for *wanted* closes a wait-for cycle, log it once; True means back off."""
         w = self.world
-        free = [c for c in w.layout.neighbours(self.cell) if c not in w.traffic.holder]
+        cycle = w.traffic.wait_cycle(self.name, wanted)
+        if cycle is None:
+            return False
+        key = frozenset(cycle)
+        now = w.env.now
+        if now - w.deadlocks_seen.get(key, -1e18) < 2 * w.config.robots.patience_s:
+            return False
+        w.deadlocks_seen[key] = now
+        x, y = self.cell
+        w.log.add(now, "deadlock", self.name, x, y, other=",".join(cycle[1:]), value=float(len(cycle)))
+        return True
+
+    def step_aside(self, until: simpy.Event | None, avoid: Cell | None = None):
+        """Process: move to a random free neighbour (not *avoid*), or wait a moment."""
+        w = self.world
+        free = [c for c in w.layout.neighbours(self.cell) if c not in w.traffic.holder and c != avoid]
         if free:
             nb = free[int(self.rng.integers(len(free)))]
             moved = yield from w.traffic.enter(self.name, nb, w.config.robots.patience_s, until)
