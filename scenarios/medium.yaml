@@ -26,7 +26,7 @@ humans:
   count: 10
 orders:
   outbound:
-    rate_per_hour: 700
+    rate_per_hour: 550
     profile:
       - {t_s: 0, factor: 0.7}
       - {t_s: 14400, factor: 1.4}

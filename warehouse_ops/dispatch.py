@@ -5,6 +5,11 @@ the shortest true path to the task's first stop (its slot for a pick, its
 dock for a put-away); ties go to the robot idle longest. ``fifo``: the oldest
 task goes to the robot idle longest. Assignment runs whenever a task arrives
 or a robot becomes idle.
+
+Robots heading to one station are capped at ``robots.station_wip`` per
+hand-over cell (a CONWIP limit): a task whose station is at its cap waits
+and younger tasks for other stations go first. Without the cap, a backlog
+sends every robot to the stations at once and the crowd blocks their exits.
 """
 from __future__ import annotations
 
@@ -14,11 +19,13 @@ from .tasks import Task
 class Dispatcher:
     """Pairs pending tasks with idle robots by a named rule."""
 
-    def __init__(self, world, rule: str = "nearest"):
+    def __init__(self, world, rule: str = "nearest", station_wip: int = 3):
         self.world = world
         self.rule = rule
         self.pending: list[Task] = []
         self.idle: dict[str, object] = {}
+        self.cap = {s.id: station_wip * s.capacity for s in world.layout.stations}
+        self.heading = {s.id: 0 for s in world.layout.stations}
 
     def submit(self, task: Task) -> None:
         """A new task waits for a robot."""
@@ -36,9 +43,25 @@ class Dispatcher:
             return self.world.storage.slots[task.slot].access
         return task.station.cells[0]
 
+    def station_served(self, task: Task) -> None:
+        """A robot finished its visit to *task*'s station: one more may head there."""
+        self.heading[task.station.id] -= 1
+        self._assign()
+
+    def _next_task(self) -> Task | None:
+        """The oldest pending task whose station is below its cap."""
+        for k, task in enumerate(self.pending):
+            sid = task.station.id
+            if self.heading[sid] < self.cap[sid]:
+                return self.pending.pop(k)
+        return None
+
     def _assign(self) -> None:
         while self.pending and self.idle:
-            task = self.pending.pop(0)
+            task = self._next_task()
+            if task is None:
+                return
+            self.heading[task.station.id] += 1
             robots = list(self.idle.values())
             robot = robots[0]
             if self.rule == "nearest" and len(robots) > 1:

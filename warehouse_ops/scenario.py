@@ -73,6 +73,7 @@ class RobotConfig(Strict):
     drop_s: float = Field(4.0, ge=0, description="time to put units into a slot")
     patience_s: float = Field(3.0, gt=0, description="wait for a taken cell before replanning")
     dispatch: Literal["nearest", "fifo"] = Field("nearest", description="task assignment rule")
+    station_wip: int = Field(3, ge=1, description="robots heading to one station at most, per hand-over cell")
     return_home: bool = Field(True, description="idle robots drive back to their home cell")
 
 

@@ -92,7 +92,7 @@ class World:
                               self.catalogue.rank, len(self.catalogue.ids), self.rng["slotting"])
         self.slotter = make_slotter(scenario.policies.slotting, context, policy_dirs.get("slotting"))
         self.traffic = Traffic(self.env, log, scenario.safety.protective_distance)
-        self.dispatcher = Dispatcher(self, scenario.robots.dispatch)
+        self.dispatcher = Dispatcher(self, scenario.robots.dispatch, scenario.robots.station_wip)
         self.station_cells = {s.id: simpy.Store(self.env) for s in layout.stations}
         for s in layout.stations:
             self.station_cells[s.id].items.extend(s.cells)

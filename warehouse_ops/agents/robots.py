@@ -90,6 +90,7 @@ class Robot:
         yield from self.travel(cell)
         yield w.env.timeout(w.service_time(mean_s))
         self.release_on_leave = (store, cell)
+        w.dispatcher.station_served(task)
         return cell
 
     def travel(self, goal: Cell, until: simpy.Event | None = None):
