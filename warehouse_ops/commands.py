@@ -13,8 +13,12 @@ from .errors import InputError
 from .outputs import staged, write_json
 
 
-def check_policy_names(routing: str, slotting: str | None = None) -> None:
-    """Fail early (exit 2) on policy names that do not exist."""
+def check_policy_names(routing: str, slotting: str | None = None, source: str | None = None) -> None:
+    """Fail early (exit 2) on policy names that do not exist.
+
+    With *source* (the scenario file) the message names it and the key
+    ``policies.routing`` / ``policies.slotting``.
+    """
     from .routing.base import PLANNED as R_PLANNED, ROUTERS
     from .routing import astar  # noqa: F401
     from .slotting.base import PLANNED as S_PLANNED, SLOTTERS
@@ -23,10 +27,11 @@ def check_policy_names(routing: str, slotting: str | None = None) -> None:
                                        (slotting, SLOTTERS, S_PLANNED, "slotting")):
         if name is None or name in known:
             continue
+        where = f"{source}: key policies.{what}: " if source else ""
         if name in planned:
-            raise InputError(f"{what} {name!r} is not in this version yet ({planned[name]}); "
+            raise InputError(f"{where}{what} {name!r} is not in this version yet ({planned[name]}); "
                              f"available: {', '.join(sorted(known))}")
-        raise InputError(f"unknown {what} policy {name!r}; available: {', '.join(sorted(known))}")
+        raise InputError(f"{where}unknown {what} policy {name!r}; available: {', '.join(sorted(known))}")
 
 
 def resolve_scenario(args):
@@ -42,7 +47,7 @@ def resolve_scenario(args):
     if getattr(args, "duration", None) is not None:
         sets.append(f"duration_s={args.duration}")
     scenario = load_scenario(args.scenario, sets)
-    check_policy_names(scenario.policies.routing, scenario.policies.slotting)
+    check_policy_names(scenario.policies.routing, scenario.policies.slotting, str(args.scenario))
     return scenario
 
 

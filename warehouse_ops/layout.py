@@ -116,18 +116,29 @@ class Layout:
         return "\n".join(self.chars) + "\n"
 
 
-def _lines(text: str, source: str) -> list[str]:
-    """Non-empty lines of a grid, checked to be rectangular."""
-    lines = [ln.rstrip("\r") for ln in text.strip("\n").split("\n")]
-    lines = [ln.rstrip() for ln in lines]
-    if not lines or not lines[0]:
+def _lines(text: str, source: str, line_offset: int = 0) -> tuple[list[str], int]:
+    """Lines of a grid, checked to be rectangular, and the blank lines dropped at its top.
+
+    Trailing whitespace (``\r`` included) is ignored, and so are blank lines
+    before and after the grid; the count of leading ones keeps messages on the
+    file's own line numbers.
+    """
+    rows = [ln.rstrip() for ln in text.split("\n")]
+    lead, end = 0, len(rows)
+    while lead < end and not rows[lead]:
+        lead += 1
+    while end > lead and not rows[end - 1]:
+        end -= 1
+    lines = rows[lead:end]
+    if not lines:
         raise InputError(f"{source}: the layout is empty")
     width = len(lines[0])
+    top = 1 + line_offset + lead
     for row, ln in enumerate(lines):
         if len(ln) != width:
-            raise InputError(f"{source}: layout line {row + 1} has {len(ln)} cells, "
-                             f"line 1 has {width}: the map must be rectangular")
-    return lines
+            raise InputError(f"{source}: layout line {row + top} has {len(ln)} cells, "
+                             f"line {top} has {width}: the map must be rectangular")
+    return lines, lead
 
 
 def _where(source: str, x: int, y: int, line_offset: int = 0) -> str:
@@ -137,7 +148,8 @@ def _where(source: str, x: int, y: int, line_offset: int = 0) -> str:
 def parse_layout_text(text: str, source: str = "<layout>", *, slot_capacity: int = 50,
                       line_offset: int = 0) -> Layout:
     """Read the project's layout text into a validated :class:`Layout`."""
-    lines = _lines(text, source)
+    lines, lead = _lines(text, source, line_offset)
+    line_offset += lead
     for y, ln in enumerate(lines):
         for x, ch in enumerate(ln):
             if ch not in LAYOUT_CHARS:
@@ -173,6 +185,9 @@ def parse_movingai_grid(text: str, source: str = "<map>") -> tuple[list[list[str
     if len(lines) < height or any(not ln for ln in lines):
         raise InputError(f"{source}: the header says height {height}, "
                          f"but only {sum(1 for ln in lines if ln)} map rows follow")
+    extra = next((n for n in range(first + height, len(raw)) if raw[n].strip()), None)
+    if extra is not None:
+        raise InputError(f"{source}: line {extra + 1}: more map rows than the header's height {height}")
     grid = []
     for y, ln in enumerate(lines):
         if len(ln) != width:
@@ -219,11 +234,11 @@ def read_grid(path) -> Layout:
         grid, _ = parse_movingai_grid(text, str(path))
         free = np.array([[c == "." for c in row] for row in grid])
     else:
-        lines = _lines(text, str(path))
+        lines, lead = _lines(text, str(path))
         for y, ln in enumerate(lines):
             for x, ch in enumerate(ln):
                 if ch not in LAYOUT_CHARS:
-                    raise InputError(f"{_where(str(path), x, y)}: unknown character {ch!r}")
+                    raise InputError(f"{_where(str(path), x, y, lead)}: unknown character {ch!r}")
         free = np.array([[LAYOUT_CHARS[c] not in ("wall", "rack") for c in ln] for ln in lines])
         if not free.any():
             raise InputError(f"{path}: the map has no free cell")
@@ -242,7 +257,8 @@ def derive_features(grid: list[list[str]], outbound: int, inbound: int) -> list[
     becomes a rack cell (``R``). Stations: the free cells of the leftmost
     free column become ``outbound`` candidates and those of the rightmost
     free column ``inbound`` candidates; *outbound* and *inbound* single-cell
-    stations are placed evenly spaced along them. Free pockets cut off from
+    stations are placed evenly spaced along them, never adjacent (fewer if the
+    column is too short). Free pockets cut off from
     the largest free region are treated as blocked.
     """
     from .distances import components
@@ -262,10 +278,28 @@ def derive_features(grid: list[list[str]], outbound: int, inbound: int) -> list[
         ys = np.nonzero(free[:, col])[0]
         if n <= 0:
             continue
-        picks = sorted(set(ys[np.linspace(0, len(ys) - 1, n + 2)[1:-1].round().astype(int)].tolist()))
-        for y in picks:
+        kept = _spaced(ys.tolist(), n)
+        for y in kept:
             out[y][col] = kind
     return ["".join(row) for row in out]
+
+
+def _spaced(cells: list[int], n: int) -> list[int]:
+    """Up to *n* evenly spaced entries of *cells*, no two adjacent (they would merge into one station).
+
+    Interior positions first (away from the corners); if they crowd, the whole
+    column including its ends; if even that crowds, as many as fit.
+    """
+    for ends in (False, True):
+        pos = np.linspace(0, len(cells) - 1, n if ends else n + 2)
+        picks = [cells[i] for i in (pos if ends else pos[1:-1]).round().astype(int)]
+        if all(b - a > 1 for a, b in zip(picks, picks[1:])):
+            return picks
+    kept: list[int] = []
+    for y in picks:
+        if not kept or y - kept[-1] > 1:
+            kept.append(y)
+    return kept
 
 
 def _build(lines: list[str], source: str, slot_capacity: int, line_offset: int) -> Layout:

@@ -5,7 +5,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, model_validator
 
 from .errors import InputError
 
@@ -98,6 +98,7 @@ class SafetyConfig(Strict):
 
 
 class ProfilePoint(Strict):
+    """One point of a rate profile."""
     t_s: float = Field(..., ge=0, description="time within the period")
     factor: float = Field(..., ge=0, description="rate multiplier at t_s (piecewise linear between points)")
 
@@ -130,6 +131,7 @@ class BacklogConfig(Strict):
 
 
 class ReplayConfig(Strict):
+    """Replay of an order log."""
     file: str = Field(..., description="order log CSV t,order,sku,qty,kind, relative to the scenario file")
 
 
@@ -153,6 +155,7 @@ SLOTTING = ("emptiest", "closest-open", "random", "abc", "maxspace-q")
 
 
 class PolicyConfig(Strict):
+    """The decision policies, by name."""
     routing: str = Field("astar", description="routing policy: " + ", ".join(ROUTING))
     slotting: str = Field("emptiest", description="slotting policy: " + ", ".join(SLOTTING))
 
@@ -172,13 +175,30 @@ class Scenario(Strict):
     safety: SafetyConfig = Field(default_factory=SafetyConfig)
     orders: OrdersConfig = Field(default_factory=OrdersConfig)
     policies: PolicyConfig = Field(default_factory=PolicyConfig)
-    base_dir: str = Field(".", exclude=True, description="folder that relative paths are read from")
+    _base_dir: str = PrivateAttr(".")
+    _source: str = PrivateAttr("<scenario>")
+    _text_line: int = PrivateAttr(0)
 
     @model_validator(mode="after")
     def _warmup(self):
         if self.warmup_s >= self.duration_s:
             raise ValueError(f"key warmup_s: {self.warmup_s} must be below duration_s ({self.duration_s})")
         return self
+
+    @property
+    def base_dir(self) -> str:
+        """Folder that relative paths in the scenario are read from."""
+        return self._base_dir
+
+    @property
+    def source(self) -> str:
+        """The file the scenario came from (for messages)."""
+        return self._source
+
+    @property
+    def layout_text_line(self) -> int:
+        """File line of the ``layout.text`` key (0 if unknown): inline layout errors name file lines."""
+        return self._text_line
 
     def path(self, relative: str) -> Path:
         """A path given in the scenario, resolved against its folder."""
@@ -213,7 +233,10 @@ def apply_overrides(data: dict, overrides: list[str], source: str) -> dict:
             for other in ("map", "text", "generate"):
                 if other != parts[1]:
                     data.get("layout", {}).pop(other, None)
-        node[parts[-1]] = _parse_value(value)
+        value = _parse_value(value)
+        if parts in (["layout", "map"], ["orders", "replay", "file"]) and isinstance(value, str):
+            value = str(Path(value).absolute())  # a path typed on the command line is relative to the cwd
+        node[parts[-1]] = value
     return data
 
 
@@ -258,9 +281,12 @@ def scenario_from_dict(data: dict, source: str = "<scenario>", base_dir: str = "
     if not isinstance(data, dict):
         raise InputError(f"{source}: a scenario is a YAML mapping of keys, got {type(data).__name__}")
     try:
-        return Scenario.model_validate({**data, "base_dir": base_dir})
+        scenario = Scenario.model_validate(data)
     except ValidationError as err:
         raise InputError(format_validation(err, source, text)) from None
+    scenario._base_dir = base_dir
+    scenario._source = source
+    return scenario
 
 
 def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
@@ -279,14 +305,15 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scena
         raise InputError(f"{path}{where}: broken YAML: {problem}") from None
     if data is None:
         raise InputError(f"{path}: the scenario file is empty")
-    if isinstance(data, dict) and "base_dir" in data:
-        raise InputError(f"{path}: key base_dir: unknown key")
     if overrides:
         if not isinstance(data, dict):
             raise InputError(f"{path}: a scenario is a YAML mapping of keys")
         data = apply_overrides(data, overrides, str(path))
         text = ""  # line numbers no longer match the file
-    return scenario_from_dict(data, str(path), str(path.parent), text)
+    scenario = scenario_from_dict(data, str(path), str(path.parent), text)
+    if text and scenario.layout.text is not None:
+        scenario._text_line = _key_line(text, ("layout", "text")) or 0
+    return scenario
 
 
 def dump_scenario(scenario: Scenario) -> str:

@@ -22,9 +22,10 @@ def build_layout(scenario: Scenario) -> Layout:
                                 outbound_stations=cfg.outbound_stations,
                                 inbound_stations=cfg.inbound_stations)
     if cfg.text is not None:
-        return parse_layout_text(cfg.text, f"{scenario.name}: layout.text", slot_capacity=cfg.slot_capacity)
+        return parse_layout_text(cfg.text, f"{scenario.source}: layout.text", slot_capacity=cfg.slot_capacity,
+                                 line_offset=scenario.layout_text_line)
     from .generate import generate_layout_text
-    return parse_layout_text(generate_layout_text(cfg.generate), f"{scenario.name}: layout.generate",
+    return parse_layout_text(generate_layout_text(cfg.generate), f"{scenario.source}: layout.generate",
                              slot_capacity=cfg.slot_capacity)
 
 

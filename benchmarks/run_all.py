@@ -1,0 +1,22 @@
+"""``make bench``: every benchmark, each printing its figures."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import astar_speed  # noqa: E402
+import sim_speed  # noqa: E402
+
+
+def main(argv: list[str] | None = None) -> None:
+    quick = ["--quick"] if argv and "--quick" in argv else []
+    print("== routing: astar vs plain networkx.astar_path ==", flush=True)
+    astar_speed.main(quick)
+    print("== simulation: medium.yaml ==", flush=True)
+    sim_speed.main(quick)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

@@ -1,0 +1,79 @@
+"""Simulation speed and memory on ``medium.yaml`` (161x63, 100 robots, 10 humans).
+
+Figures:
+
+* robot moves per wall second of the simulation proper (scenario -> SimPy
+  processes -> event log on disk), for a window of the shift
+  (``--duration``, default 2 simulated hours; ``--full`` = the 8-hour shift);
+* peak memory (RSS) of a whole ``warehouse-ops run`` of the full 8-hour shift
+  with 100 robots, KPIs and report included, measured in a child process.
+"""
+from __future__ import annotations
+
+import argparse
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from common import print_figure  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+MEDIUM = ROOT / "scenarios" / "medium.yaml"
+
+
+def moves_per_second(duration_s: float, robots: int = 100) -> dict:
+    """Simulate medium.yaml for *duration_s* and count robot moves per wall second."""
+    from warehouse_ops.scenario import load_scenario
+    from warehouse_ops.simulation import simulate
+    sc = load_scenario(MEDIUM, [f"duration_s={duration_s}", "warmup_s=0", f"robots.count={robots}"])
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        result = simulate(sc, Path(tmp) / "events.parquet", progress=False)
+        wall = time.perf_counter() - t0
+    moves = result.kpis["travel_cells"]
+    return {"robot_moves": moves, "wall_s": wall, "moves_per_s": moves / wall,
+            "events": result.kpis["events"], "events_per_s": result.kpis["events"] / wall,
+            "sim_s_per_wall_s": duration_s / wall}
+
+
+def full_run_peak_mb(duration_s: float | None = None) -> dict:
+    """Peak RSS of ``warehouse-ops run medium.yaml`` (whole command) in a child process."""
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [sys.executable, "-m", "warehouse_ops", "run", str(MEDIUM), "--out", tmp]
+        if duration_s:
+            cmd += ["--duration", str(duration_s)]
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, cwd=ROOT, stdout=subprocess.DEVNULL)
+        wall = time.perf_counter() - t0
+        size = (Path(tmp) / "events.parquet").stat().st_size
+    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    return {"peak_rss_mb": peak, "wall_s": wall, "events_parquet_mb": size / 2**20}
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--duration", type=float, default=7200.0, help="simulated seconds for the speed figure")
+    ap.add_argument("--full", action="store_true", help="speed over the whole 8-hour shift")
+    ap.add_argument("--quick", action="store_true", help="short run, no memory figure")
+    args = ap.parse_args(argv)
+    duration = 28800.0 if args.full else (900.0 if args.quick else args.duration)
+    speed = moves_per_second(duration)
+    print_figure("simulation speed, medium.yaml 100 robots", speed["moves_per_s"], "robot moves/s",
+                 f"{speed['robot_moves']:,} moves, {duration / 3600:g} simulated h in "
+                 f"{speed['wall_s']:.1f} s wall; {speed['events_per_s']:,.0f} log events/s; "
+                 f"{speed['sim_s_per_wall_s']:,.0f}x real time")
+    out = {"speed": speed}
+    if not args.quick:
+        mem = full_run_peak_mb()
+        print_figure("peak memory, run medium.yaml (8 h, 100 robots, KPIs + report)", mem["peak_rss_mb"], "MB",
+                     f"{mem['wall_s']:.1f} s wall, events.parquet {mem['events_parquet_mb']:.0f} MB; target about 1 GB")
+        out["memory"] = mem
+    return out
+
+
+if __name__ == "__main__":
+    main()

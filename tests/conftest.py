@@ -1,0 +1,132 @@
+"""Shared fixtures: the external MovingAI test data and a tiny inline-layout scenario."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+# /work/main/tests/conftest.py -> /work/shared/data (kept outside the project; never copied in)
+DATA_DIR = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+
+MAP_NAMES = ("empty-8-8", "maze-32-32-2", "random-32-32-10", "room-32-32-4",
+             "warehouse-10-20-10-2-1", "warehouse-20-40-10-2-1")
+# (width, height) from shared/data/README.md
+MAP_SIZES = {"empty-8-8": (8, 8), "maze-32-32-2": (32, 32), "random-32-32-10": (32, 32),
+             "room-32-32-4": (32, 32), "warehouse-10-20-10-2-1": (161, 63),
+             "warehouse-20-40-10-2-1": (321, 123)}
+
+TINY_LAYOUT = """\
+##########
+#P.......#
+#..RR.RR.#
+#........#
+#..RR.RR.#
+#.......D#
+##########
+"""
+
+
+def tiny_scenario_text(**extra: str) -> str:
+    """A 300 s scenario on TINY_LAYOUT: 8 slots, one P, one D, 2 robots, 1 human."""
+    layout = "".join(f"    {ln}\n" for ln in TINY_LAYOUT.splitlines())
+    return (
+        "name: tiny\n"
+        "seed: 3\n"
+        "duration_s: 300\n"
+        "layout:\n"
+        "  text: |\n" + layout +
+        "  slot_capacity: 10\n"
+        "storage:\n"
+        "  skus: 5\n"
+        "robots:\n"
+        "  count: 2\n"
+        "humans:\n"
+        "  count: 1\n"
+        "orders:\n"
+        "  outbound:\n"
+        "    rate_per_hour: 120\n"
+        "  inbound:\n"
+        "    rate_per_hour: 60\n"
+    )
+
+
+@pytest.fixture(scope="session")
+def data_dir() -> Path:
+    """The shared MovingAI data folder; tests that need it skip when it is missing."""
+    if not (DATA_DIR / "maps").is_dir() or not (DATA_DIR / "scen").is_dir():
+        pytest.skip(f"shared test data not found at {DATA_DIR}")
+    return DATA_DIR
+
+
+@pytest.fixture(scope="session")
+def map_path(data_dir):
+    """name -> path of a MovingAI map (skips if that one file is missing)."""
+    def get(name: str) -> Path:
+        p = data_dir / "maps" / f"{name}.map"
+        if not p.is_file():
+            pytest.skip(f"{p} not found")
+        return p
+    return get
+
+
+@pytest.fixture(scope="session")
+def scen_path(data_dir):
+    """map name -> path of its ``-random-1`` .scen file (skips if missing)."""
+    def get(name: str) -> Path:
+        p = data_dir / "scen" / f"{name}-random-1.scen"
+        if not p.is_file():
+            pytest.skip(f"{p} not found")
+        return p
+    return get
+
+
+def read_free_independently(path: Path) -> np.ndarray:
+    """A MovingAI map's passable cells, read without the package (``.``/``G`` free)."""
+    lines = path.read_text().splitlines()
+    assert lines[0].startswith("type")
+    height = int(lines[1].split()[1])
+    width = int(lines[2].split()[1])
+    assert lines[3].strip() == "map"
+    rows = lines[4:4 + height]
+    assert len(rows) == height and all(len(r) == width for r in rows)
+    return np.array([[c in ".G" for c in r] for r in rows], dtype=bool)
+
+
+@pytest.fixture(scope="session")
+def raw_free():
+    """path -> bool array (height, width) of a MovingAI map read by the test itself."""
+    return read_free_independently
+
+
+def read_scen_rows(path: Path, limit: int | None = None) -> list[tuple[int, int, int, int, int, int, float]]:
+    """(width, height, sx, sy, gx, gy, octile_optimal) of the first *limit* rows of a .scen."""
+    out = []
+    for line in path.read_text().splitlines()[1:]:
+        if not line.strip():
+            continue
+        f = line.split("\t")
+        out.append((int(f[2]), int(f[3]), int(f[4]), int(f[5]), int(f[6]), int(f[7]), float(f[8])))
+        if limit is not None and len(out) == limit:
+            break
+    return out
+
+
+@pytest.fixture(scope="session")
+def scen_rows():
+    """(path, limit) -> parsed .scen rows, read by the test itself."""
+    return read_scen_rows
+
+
+@pytest.fixture
+def tiny_scenario(tmp_path) -> Path:
+    """A tiny inline-layout scenario file in tmp_path."""
+    p = tmp_path / "tiny.yaml"
+    p.write_text(tiny_scenario_text())
+    return p
+
+
+@pytest.fixture(scope="session")
+def tiny_text():
+    """The text of the tiny scenario (to write variants of it)."""
+    return tiny_scenario_text
