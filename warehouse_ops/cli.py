@@ -58,6 +58,9 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as err:
         print(f"warehouse-ops: error: {err}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into e.g. head, which stopped reading
+        sys.stderr.close()
+        return 141
     except KeyboardInterrupt:
         print("warehouse-ops: interrupted", file=sys.stderr)
         return 130

@@ -57,13 +57,14 @@ class DistanceMaps:
 
     A goal's tree gives the next cell towards it from every cell, so a path is
     a walk up the tree; its distance map is derived from the same BFS when a
-    distance is asked for.
+    distance is asked for. The cache holds at most *budget_mb* of trees and
+    maps (about 6 bytes per grid cell and goal).
     """
 
-    def __init__(self, free: np.ndarray, max_maps: int = 4096):
+    def __init__(self, free: np.ndarray, budget_mb: float = 256.0):
         self.free = free
         self.height, self.width = free.shape
-        self.max_maps = max_maps
+        self.max_maps = max(64, int(budget_mb * 2**20 / (6 * free.size)))
         self._csr = grid_csr(free)
         self._trees: OrderedDict[Cell, tuple] = OrderedDict()
         self.computed = 0
@@ -94,13 +95,15 @@ class DistanceMaps:
         """Distance of every cell to *goal*, shape (height, width); -1 unreachable."""
         entry = self._tree(goal)
         if entry[3] is None:
-            if len(entry[0]):
+            if entry[0] is not None and len(entry[0]):
                 dist = bfs_levels(entry[0], entry[1], self.height * self.width)
             else:
                 dist = np.full(self.height * self.width, UNREACHABLE, dtype=np.int32)
-            dist = dist.reshape(self.height, self.width)
+            small = np.int16 if self.free.size < 2**15 else np.int32
+            dist = dist.astype(small).reshape(self.height, self.width)
             dist.flags.writeable = False
             entry[3] = dist
+            entry[0] = None  # the BFS order is only needed for the distances
         return entry[3]
 
     def distance(self, start: Cell, goal: Cell) -> int:

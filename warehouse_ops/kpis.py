@@ -15,6 +15,10 @@ def _events(df: pd.DataFrame, name: str) -> pd.DataFrame:
 
 
 def _is_robot(agent: pd.Series) -> pd.Series:
+    """True where the agent is a robot (read off the categories, not row by row)."""
+    if isinstance(agent.dtype, pd.CategoricalDtype):
+        robot_cat = np.append(agent.cat.categories.astype(str).str.startswith("robot-"), False)
+        return pd.Series(robot_cat[agent.cat.codes.to_numpy()], index=agent.index)
     return agent.astype("string").str.startswith("robot-").fillna(False).astype(bool)
 
 

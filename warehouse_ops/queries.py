@@ -119,7 +119,7 @@ def valid_path(layout: Layout, path: list[Cell], start: Cell, goal: Cell) -> boo
 
 def answer(router, layout: Layout, queries: list[Query]) -> list[Answer]:
     """Ask *router* every query, timing each; ``optimal`` from an independent BFS."""
-    truth = DistanceMaps(layout.free, max_maps=64)
+    truth = DistanceMaps(layout.free, budget_mb=16)
     answers = []
     for q in queries:
         t0 = time.perf_counter()

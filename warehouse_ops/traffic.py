@@ -131,7 +131,7 @@ class Traffic:
                 if other is not None and other != agent and (other in self.humans) != is_human:
                     now_near.add(other)
         before = self._near[agent]
-        for other in now_near - before:
+        for other in sorted(now_near - before):  # sorted: set order varies with PYTHONHASHSEED
             self._near[other].add(agent)
             robot, human = (other, agent) if is_human else (agent, other)
             rx, ry = self.position[robot]
