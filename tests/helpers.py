@@ -1,6 +1,7 @@
 """Small scenario builders shared by the tests."""
 from __future__ import annotations
 
+from warehouse_ops.cli import main
 from warehouse_ops.scenario import scenario_from_dict
 
 
@@ -9,3 +10,18 @@ def inline_scenario(layout: str, **sections):
     data = {"name": "t", "seed": 1, "duration_s": 600, "layout": {"text": layout, "slot_capacity": 10}}
     data.update(sections)
     return scenario_from_dict(data)
+
+
+def run_cli(capsys, *argv) -> tuple[int, str, str]:
+    """main(argv) in-process: (exit code, stdout, stderr)."""
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def bad_input(capsys, *argv) -> str:
+    """Run a command that must fail with exit code 2 and one clear message; that message."""
+    code, out, err = run_cli(capsys, *argv)
+    assert code == 2, (out, err)
+    assert "Traceback" not in err and err.startswith("warehouse-ops: error: "), err
+    return err

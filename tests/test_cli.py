@@ -13,6 +13,7 @@ import pandas as pd
 import pytest
 
 from conftest import TINY_LAYOUT
+from helpers import bad_input, run_cli
 from warehouse_ops import __version__
 from warehouse_ops.cli import main
 from warehouse_ops.layout import parse_layout_text, parse_movingai_grid
@@ -25,22 +26,6 @@ CONTRACT_KPIS = ("orders_arrived", "orders_completed", "throughput_per_hour", "c
                  "cycle_time_p95_s", "robot_utilization", "travel_cells", "wait_s", "blocked_moves",
                  "near_misses", "deadlocks", "storage_utilization", "sim_time_s", "wall_time_s", "events")
 EVENT_COLUMNS = ("t", "event", "agent", "x", "y", "order", "slot", "qty", "sku")
-
-
-def run_cli(capsys, *argv) -> tuple[int, str, str]:
-    """main(argv) in-process: (exit code, stdout, stderr)."""
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def bad_input(capsys, *argv) -> str:
-    """Run a command that must fail with exit code 2; its one-message stderr."""
-    code, out, err = run_cli(capsys, *argv)
-    assert code == 2, (out, err)
-    assert "Traceback" not in err
-    assert err.startswith("warehouse-ops: error: "), err
-    return err
 
 
 def snapshot(folder: Path) -> dict[str, bytes]:

@@ -18,6 +18,8 @@ import networkx as nx
 import numpy as np
 import pytest
 
+import helpers
+from helpers import run_cli
 from warehouse_ops.cli import main
 from warehouse_ops.distances import DistanceMaps
 from warehouse_ops.layout import parse_layout_text, read_grid
@@ -44,16 +46,8 @@ def is_valid_path(free: np.ndarray, path, start, goal) -> bool:
     return all(abs(a[0] - b[0]) + abs(a[1] - b[1]) == 1 for a, b in zip(path, path[1:]))
 
 
-def run_cli(capsys, *argv) -> tuple[int, str, str]:
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
 def bad_input(capsys, *argv) -> str:
-    code, out, err = run_cli(capsys, *argv)
-    assert code == 2, (out, err)
-    assert "Traceback" not in err and err.startswith("warehouse-ops: error: "), err
+    err = helpers.bad_input(capsys, *argv)
     assert len(err.strip().splitlines()) == 1, err
     return err
 

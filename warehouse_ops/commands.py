@@ -19,19 +19,11 @@ def check_policy_names(routing: str, slotting: str | None = None, source: str | 
     With *source* (the scenario file) the message names it and the key
     ``policies.routing`` / ``policies.slotting``.
     """
-    from .routing.base import PLANNED as R_PLANNED, ROUTERS
-    from .routing import astar  # noqa: F401
-    from .slotting.base import PLANNED as S_PLANNED, SLOTTERS
-    from .slotting import rules  # noqa: F401
-    for name, known, planned, what in ((routing, ROUTERS, R_PLANNED, "routing"),
-                                       (slotting, SLOTTERS, S_PLANNED, "slotting")):
-        if name is None or name in known:
-            continue
-        where = f"{source}: key policies.{what}: " if source else ""
-        if name in planned:
-            raise InputError(f"{where}{what} {name!r} is not in this version yet ({planned[name]}); "
-                             f"available: {', '.join(sorted(known))}")
-        raise InputError(f"{where}unknown {what} policy {name!r}; available: {', '.join(sorted(known))}")
+    from .routing.base import load_routers
+    from .slotting.base import load_slotters
+    for name, registry in ((routing, load_routers()), (slotting, load_slotters())):
+        if name is not None:
+            registry.get(name, f"{source}: key policies.{registry.decision}: " if source else "")
 
 
 def resolve_scenario(args):

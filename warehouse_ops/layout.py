@@ -224,12 +224,7 @@ def grid_only(free: np.ndarray, source: str) -> Layout:
 
 def read_grid(path) -> Layout:
     """Any map file as a bare grid: MovingAI or layout text, not checked for stations."""
-    from pathlib import Path
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as err:
-        raise InputError(f"{path}: cannot read the map: {err.strerror}") from None
+    path, text = _read_map(path)
     if _is_movingai(text):
         grid, _ = parse_movingai_grid(text, str(path))
         free = np.array([[c == "." for c in row] for row in grid])
@@ -243,6 +238,17 @@ def read_grid(path) -> Layout:
         if not free.any():
             raise InputError(f"{path}: the map has no free cell")
     return grid_only(free, str(path))
+
+
+def _read_map(path):
+    """(path, text) of a map file; an unreadable file is an input error."""
+    from pathlib import Path
+    path = Path(path)
+    try:
+        return path, path.read_text()
+    except (OSError, UnicodeDecodeError) as err:
+        reason = getattr(err, "strerror", None) or "not a text file"
+        raise InputError(f"{path}: cannot read the map: {reason}") from None
 
 
 def _is_movingai(text: str) -> bool:
@@ -380,12 +386,7 @@ def _check_reachable(layout: Layout, line_offset: int) -> None:
 def read_layout_file(path, *, slot_capacity: int = 50, outbound_stations: int = 2,
                      inbound_stations: int = 1) -> Layout:
     """Read a layout file: MovingAI if it starts with a ``type`` header, else layout text."""
-    from pathlib import Path
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as err:
-        raise InputError(f"{path}: cannot read the map: {err.strerror}") from None
+    path, text = _read_map(path)
     if _is_movingai(text):
         return parse_movingai(text, str(path), slot_capacity=slot_capacity,
                               outbound_stations=outbound_stations, inbound_stations=inbound_stations)

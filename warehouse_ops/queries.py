@@ -40,6 +40,26 @@ class Answer:
                 "success": self.success, "seconds": f"{self.seconds:.6f}"}
 
 
+def _query(layout: Layout, start: Cell, goal: Cell, where: str) -> Query:
+    """A query whose start and goal are checked to be free cells of the map."""
+    _check_cell(layout, start, "start", where)
+    _check_cell(layout, goal, "goal", where)
+    return Query(start, goal, where)
+
+
+def _nonempty(queries: list[Query], path: Path) -> list[Query]:
+    if not queries:
+        raise InputError(f"{path}: no queries")
+    return queries
+
+
+def _read(path: Path) -> str:
+    try:
+        return path.read_text()
+    except (OSError, UnicodeDecodeError) as err:
+        raise InputError(f"{path}: cannot read: {getattr(err, 'strerror', None) or 'not a text file'}") from None
+
+
 def _check_cell(layout: Layout, cell: Cell, what: str, where: str) -> None:
     if not (0 <= cell[0] < layout.width and 0 <= cell[1] < layout.height):
         raise InputError(f"{where}: {what} ({cell[0]}, {cell[1]}) is off the "
@@ -51,10 +71,7 @@ def _check_cell(layout: Layout, cell: Cell, what: str, where: str) -> None:
 def read_scen(path: str | Path, layout: Layout) -> list[Query]:
     """Queries of a MovingAI .scen file (its octile optimum is ignored)."""
     path = Path(path)
-    try:
-        lines = path.read_text().splitlines()
-    except OSError as err:
-        raise InputError(f"{path}: cannot read: {err.strerror}") from None
+    lines = _read(path).splitlines()
     queries = []
     for n, line in enumerate(lines, 1):
         if not line.strip() or (n == 1 and line.lower().startswith("version")):
@@ -69,23 +86,14 @@ def read_scen(path: str | Path, layout: Layout) -> list[Query]:
             raise InputError(f"{where}: width, height and coordinates must be integers") from None
         if (w, h) != (layout.width, layout.height):
             raise InputError(f"{where}: the scenario is for a {w}x{h} map, the map is {layout.width}x{layout.height}")
-        q = Query((sx, sy), (gx, gy), where)
-        _check_cell(layout, q.start, "start", where)
-        _check_cell(layout, q.goal, "goal", where)
-        queries.append(q)
-    if not queries:
-        raise InputError(f"{path}: no queries")
-    return queries
+        queries.append(_query(layout, (sx, sy), (gx, gy), where))
+    return _nonempty(queries, path)
 
 
 def read_pairs(path: str | Path, layout: Layout) -> list[Query]:
     """Queries of a CSV with header ``sx,sy,gx,gy``."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as err:
-        raise InputError(f"{path}: cannot read: {err.strerror}") from None
-    rows = list(csv.reader(text.splitlines()))
+    rows = list(csv.reader(_read(path).splitlines()))
     if not rows or [c.strip() for c in rows[0]] != ["sx", "sy", "gx", "gy"]:
         raise InputError(f"{path}, line 1: the header must be sx,sy,gx,gy")
     queries = []
@@ -99,13 +107,8 @@ def read_pairs(path: str | Path, layout: Layout) -> list[Query]:
             sx, sy, gx, gy = (int(v) for v in row)
         except ValueError:
             raise InputError(f"{where}: coordinates must be integers") from None
-        q = Query((sx, sy), (gx, gy), where)
-        _check_cell(layout, q.start, "start", where)
-        _check_cell(layout, q.goal, "goal", where)
-        queries.append(q)
-    if not queries:
-        raise InputError(f"{path}: no queries")
-    return queries
+        queries.append(_query(layout, (sx, sy), (gx, gy), where))
+    return _nonempty(queries, path)
 
 
 def valid_path(layout: Layout, path: list[Cell], start: Cell, goal: Cell) -> bool:

@@ -1,11 +1,11 @@
 """The routing protocol and its registry: policies are looked up by name."""
 from __future__ import annotations
 
-from typing import Callable, Protocol
+from typing import Protocol
 
 from ..distances import DistanceMaps
-from ..errors import InputError
 from ..layout import Cell, Layout
+from ..registry import Registry
 
 
 class Router(Protocol):
@@ -16,25 +16,16 @@ class Router(Protocol):
         """Cells start..goal (both included) avoiding *avoid*, or None."""
 
 
-ROUTERS: dict[str, Callable[..., Router]] = {}
-PLANNED = {"astar-reserve": "issue 3", "dqn": "issue 4", "qtables": "issue 6"}
+ROUTERS = Registry("routing", planned={"astar-reserve": "issue 3", "dqn": "issue 4", "qtables": "issue 6"})
+register = ROUTERS.register
 
 
-def register(name: str):
-    """Class decorator: make a router available under *name*."""
-    def deco(cls):
-        ROUTERS[name] = cls
-        cls.name = name
-        return cls
-    return deco
+def load_routers() -> Registry:
+    """The registry with every built-in router imported."""
+    from . import astar  # noqa: F401  (registers)
+    return ROUTERS
 
 
 def make_router(name: str, layout: Layout, distances: DistanceMaps, policy_dir: str | None = None) -> Router:
     """The router called *name*; unknown names are input errors."""
-    from . import astar  # noqa: F401  (registers)
-    if name in ROUTERS:
-        return ROUTERS[name](layout, distances, policy_dir=policy_dir)
-    if name in PLANNED:
-        raise InputError(f"routing {name!r} is not in this version yet ({PLANNED[name]}); "
-                         f"available: {', '.join(sorted(ROUTERS))}")
-    raise InputError(f"unknown routing policy {name!r}; available: {', '.join(sorted(ROUTERS))}")
+    return load_routers().get(name)(layout, distances, policy_dir=policy_dir)

@@ -5,7 +5,7 @@ from typing import Callable, Protocol
 
 import numpy as np
 
-from ..errors import InputError
+from ..registry import Registry
 from ..layout import Cell
 from ..storage import Storage
 
@@ -41,25 +41,16 @@ class SlotContext:
         return ok, dist[ok]
 
 
-SLOTTERS: dict[str, Callable[..., SlottingPolicy]] = {}
-PLANNED = {"maxspace-q": "issue 5"}
+SLOTTERS = Registry("slotting", planned={"maxspace-q": "issue 5"})
+register = SLOTTERS.register
 
 
-def register(name: str):
-    """Class decorator: make a slotting policy available under *name*."""
-    def deco(cls):
-        SLOTTERS[name] = cls
-        cls.name = name
-        return cls
-    return deco
+def load_slotters() -> Registry:
+    """The registry with every built-in slotting policy imported."""
+    from . import rules  # noqa: F401  (registers)
+    return SLOTTERS
 
 
 def make_slotter(name: str, context: SlotContext, policy_dir: str | None = None) -> SlottingPolicy:
     """The slotting policy called *name*; unknown names are input errors."""
-    from . import rules  # noqa: F401  (registers)
-    if name in SLOTTERS:
-        return SLOTTERS[name](context, policy_dir=policy_dir)
-    if name in PLANNED:
-        raise InputError(f"slotting {name!r} is not in this version yet ({PLANNED[name]}); "
-                         f"available: {', '.join(sorted(SLOTTERS))}")
-    raise InputError(f"unknown slotting policy {name!r}; available: {', '.join(sorted(SLOTTERS))}")
+    return load_slotters().get(name)(context, policy_dir=policy_dir)
