@@ -20,7 +20,6 @@ import pytest
 
 import helpers
 from helpers import run_cli
-from warehouse_ops.cli import main
 from warehouse_ops.distances import DistanceMaps
 from warehouse_ops.layout import parse_layout_text, read_grid
 from warehouse_ops.routing.astar import AStarRouter
