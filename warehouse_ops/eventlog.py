@@ -44,7 +44,7 @@ class EventLog:
         self.path = Path(path) if path else None
         self.batch_rows = batch_rows
         self.rows = 0
-        self._cols: dict[str, list] = {c: [] for c in COLUMNS}
+        self._rows: list[tuple] = []
         self._tmp = self.path.with_name(self.path.name + ".part") if self.path else None
         self._writer = pq.ParquetWriter(self._tmp, SCHEMA) if self.path else None
         self._tables: list[pa.Table] = []
@@ -55,32 +55,24 @@ class EventLog:
             qty: int | None = None, sku: str | None = None, kind: str | None = None,
             other: str | None = None, value: float | None = None) -> None:
         """Append one event."""
-        c = self._cols
-        c["t"].append(t); c["event"].append(event); c["agent"].append(agent)
-        c["x"].append(x); c["y"].append(y); c["order"].append(order); c["slot"].append(slot)
-        c["qty"].append(qty); c["sku"].append(sku); c["kind"].append(kind)
-        c["other"].append(other); c["value"].append(value)
-        if len(c["t"]) >= self.batch_rows:
+        self._rows.append((t, event, agent, x, y, order, slot, qty, sku, kind, other, value))
+        if len(self._rows) >= self.batch_rows:
             self._flush()
 
     def move(self, t: float, agent: str, x: int, y: int) -> None:
         """Append a move (the hot path: one call per robot step)."""
-        c = self._cols
-        c["t"].append(t); c["event"].append("move"); c["agent"].append(agent)
-        c["x"].append(x); c["y"].append(y)
-        for k in ("order", "slot", "qty", "sku", "kind", "other", "value"):
-            c[k].append(None)
-        if len(c["t"]) >= self.batch_rows:
+        self._rows.append((t, "move", agent, x, y, None, None, None, None, None, None, None))
+        if len(self._rows) >= self.batch_rows:
             self._flush()
 
     def _flush(self) -> None:
         """Turn the buffered rows into one Arrow row group."""
-        n = len(self._cols["t"])
-        if not n:
+        if not self._rows:
             return
-        table = pa.Table.from_pydict(self._cols, schema=SCHEMA)
-        self.rows += n
-        self._cols = {c: [] for c in COLUMNS}
+        columns = dict(zip(COLUMNS, map(list, zip(*self._rows))))
+        table = pa.Table.from_pydict(columns, schema=SCHEMA)
+        self.rows += len(self._rows)
+        self._rows = []
         if self._writer is not None:
             self._writer.write_table(table)
         else:

@@ -31,6 +31,7 @@ class Traffic:
         self._queue: dict[Cell, deque] = defaultdict(deque)
         self._near: dict[str, set[str]] = {}
         self._waits: dict[str, Cell] = {}
+        self._field: dict[Cell, int] = {}  # cells within the protective distance of a human: how many
         self._parked: dict[str, simpy.Event] = {}
 
     def place(self, agent: str, cell: Cell, human: bool = False) -> None:
@@ -42,6 +43,7 @@ class Traffic:
         self._near[agent] = set()
         if human:
             self.humans.add(agent)
+            self._mark(cell, 1)
         self.log.add(self.env.now, "spawn", agent, cell[0], cell[1])
         self._watch(agent)
 
@@ -76,6 +78,9 @@ class Traffic:
         old = self.position[agent]
         self._release(old)
         self.position[agent] = cell
+        if agent in self.humans:
+            self._mark(old, -1)
+            self._mark(cell, 1)
         self.log.move(self.env.now, agent, cell[0], cell[1])
         self._watch(agent)
         return True
@@ -117,12 +122,28 @@ class Traffic:
         else:
             del self.holder[cell]
 
+    def _mark(self, cell: Cell, delta: int) -> None:
+        """Add *delta* to the human count of every cell within the protective distance of *cell*."""
+        if self.radius <= 0:
+            return
+        x, y, r, field = cell[0], cell[1], self.radius, self._field
+        for dy in range(-r, r + 1):
+            for dx in range(-r, r + 1):
+                k = (x + dx, y + dy)
+                v = field.get(k, 0) + delta
+                if v:
+                    field[k] = v
+                else:
+                    del field[k]
+
     def _watch(self, agent: str) -> None:
         """Log a near miss for each robot-human pair that came within the protective distance."""
         if self.radius <= 0 or not self.humans:
             return
         x, y = self.position[agent]
         is_human = agent in self.humans
+        if not is_human and (x, y) not in self._field and not self._near[agent]:
+            return  # no human near, none was: the common case
         r = self.radius
         now_near = set()
         for dy in range(-r, r + 1):
