@@ -18,7 +18,10 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -n 2 tests
 
+# pogema 1.4 pins old gymnasium/numpy: it gets a venv of its own, made once (for benchmarks/pogema_speed.py).
 bench: $(STAMP)
+	test -f .venv-pogema/.installed || { test -x .venv-pogema/bin/python || $(PY) -m venv .venv-pogema; \
+	  .venv-pogema/bin/python -m pip install -q pogema==1.4.0 && touch .venv-pogema/.installed; }
 	$(BIN)/python benchmarks/run_all.py
 
 clean:

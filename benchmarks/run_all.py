@@ -7,6 +7,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import astar_speed  # noqa: E402
+import pogema_speed  # noqa: E402
 import sim_speed  # noqa: E402
 
 
@@ -16,6 +17,8 @@ def main(argv: list[str] | None = None) -> None:
     astar_speed.main(quick)
     print("== simulation: medium.yaml ==", flush=True)
     sim_speed.main(quick)
+    print("== simulation vs pogema: medium map, 100 agents ==", flush=True)
+    pogema_speed.main(quick)
 
 
 if __name__ == "__main__":

@@ -6,10 +6,11 @@ dock for a put-away); ties go to the robot idle longest. ``fifo``: the oldest
 task goes to the robot idle longest. Assignment runs whenever a task arrives
 or a robot becomes idle.
 
-Robots heading to one station are capped at ``robots.station_wip`` per
-hand-over cell (a CONWIP limit): a task whose station is at its cap waits
-and younger tasks for other stations go first. Without the cap, a backlog
-sends every robot to the stations at once and the crowd blocks their exits.
+Robots heading to one station are capped (a CONWIP limit) at its hand-over
+cells plus its queue cells, at most ``robots.station_wip`` per hand-over
+cell: a task whose station is at its cap waits and younger tasks for other
+stations go first. Without the cap, a backlog sends every robot to the
+stations at once and the crowd blocks their exits.
 """
 from __future__ import annotations
 
@@ -19,12 +20,12 @@ from .tasks import Task
 class Dispatcher:
     """Pairs pending tasks with idle robots by a named rule."""
 
-    def __init__(self, world, rule: str = "nearest", station_wip: int = 3):
+    def __init__(self, world, rule: str = "nearest"):
         self.world = world
         self.rule = rule
         self.pending: list[Task] = []
         self.idle: dict[str, object] = {}
-        self.cap = {s.id: station_wip * s.capacity for s in world.layout.stations}
+        self.cap = {s.id: s.capacity + len(world.queue_cells[s.id].items) for s in world.layout.stations}
         self.heading = {s.id: 0 for s in world.layout.stations}
 
     def submit(self, task: Task) -> None:

@@ -38,13 +38,30 @@ def cycle_times(df: pd.DataFrame, warmup_s: float = 0.0) -> pd.DataFrame:
     return out.reset_index(drop=True)
 
 
+PASSIVE = ("near_miss",)
+"""Events logged under an agent that it does not do (a human's step into its field): they end no state."""
+
+
 def agent_durations(df: pd.DataFrame, event: str) -> pd.DataFrame:
-    """Each *event* row of an agent with the time until that agent's next event (``duration``)."""
+    """Each *event* row of an agent with the time until that agent's next own event (``duration``).
+
+    Rows of ``PASSIVE`` events do not count as the next event, so a near miss
+    logged while a robot waits does not cut its wait short.
+    """
     rows = df[df["agent"].notna()][["t", "event", "agent", "x", "y"]]
+    rows = rows[~rows["event"].isin(PASSIVE)]
     nxt = rows.groupby("agent", observed=True)["t"].shift(-1)
     end = sim_end(df)
     out = rows.assign(duration=nxt.fillna(end) - rows["t"])
     return out[out["event"] == event]
+
+
+def robot_seconds_in(df: pd.DataFrame, event: str, warmup_s: float = 0.0) -> float:
+    """Robot seconds from each *event* row to that robot's next own event, within [warmup_s, end]."""
+    rows = agent_durations(df[df["t"] >= 0], event)
+    rows = rows[_is_robot(rows["agent"])]
+    start = rows["t"].clip(lower=warmup_s)
+    return float((rows["t"] + rows["duration"]).clip(lower=warmup_s).sub(start).sum())
 
 
 def robot_busy_s(df: pd.DataFrame, warmup_s: float = 0.0) -> pd.Series:
@@ -91,10 +108,8 @@ def compute_kpis(df: pd.DataFrame, warmup_s: float = 0.0, wall_time_s: float | N
     ct = cycle_times(df, warmup_s)
     robots = int(((df["event"] == "spawn") & robot).sum())
     busy = robot_busy_s(df, warmup_s)
-    waits = agent_durations(df[df["t"] >= 0], "wait")
-    waits = waits[_is_robot(waits["agent"])]
-    wait_s = float((waits["t"] + waits["duration"]).clip(lower=warmup_s).sub(waits["t"].clip(lower=warmup_s)).sum())
     after = df["t"] >= warmup_s
+    separation = df.loc[(df["event"] == "near_miss") & after, "value"].astype(float)
     fill = slot_fill(df)
     capacity = int(fill["capacity"].sum())
     out_done = ct[ct["kind"] == "outbound"]
@@ -108,9 +123,13 @@ def compute_kpis(df: pd.DataFrame, warmup_s: float = 0.0, wall_time_s: float | N
         "cycle_time_p95_s": float(np.percentile(ct["cycle_s"], 95)) if len(ct) else float("nan"),
         "robot_utilization": float(busy.sum() / (robots * window)) if robots else 0.0,
         "travel_cells": int(((df["event"] == "move") & robot & after).sum()),
-        "wait_s": wait_s,
+        "wait_s": robot_seconds_in(df, "wait", warmup_s),
         "blocked_moves": int(((df["event"] == "blocked") & robot & after).sum()),
         "near_misses": int(((df["event"] == "near_miss") & after).sum()),
+        "near_miss_min_cells": float(separation.min()) if len(separation) else float("nan"),
+        "near_miss_mean_cells": float(separation.mean()) if len(separation) else float("nan"),
+        "safety_stops": int(((df["event"] == "safety_stop") & robot & after).sum()),
+        "safety_stop_s": robot_seconds_in(df, "safety_stop", warmup_s),
         "deadlocks": int(((df["event"] == "deadlock") & after).sum()),
         "stockouts": int(((df["event"] == "stockout") & after).sum()),
         "putaways_rejected": int(((df["event"] == "putaway_rejected") & after).sum()),

@@ -1,11 +1,12 @@
 """The scenario: one validated pydantic model, loaded from YAML with ``--set`` overrides."""
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, field_validator, model_validator
 
 from .errors import InputError
 
@@ -77,24 +78,107 @@ class RobotConfig(Strict):
     return_home: bool = Field(True, description="idle robots drive back to their home cell")
 
 
-class HumanConfig(Strict):
-    """People walking the aisles (obstacles for robots)."""
-    count: int = Field(0, ge=0, description="number of humans")
-    speed: float = Field(0.8, gt=0, description="cells per second")
-    pause_s: tuple[float, float] = Field((2.0, 10.0), description="uniform pause at each waypoint [min, max]")
-    patience_s: float = Field(4.0, gt=0, description="wait for a taken cell before choosing a new waypoint")
+class HumanZone(Strict):
+    """A rectangle of the floor (inclusive cell coordinates) and the humans who keep to it."""
+    x0: int = Field(..., ge=0, description="left column")
+    y0: int = Field(..., ge=0, description="top row")
+    x1: int = Field(..., ge=0, description="right column (inclusive)")
+    y1: int = Field(..., ge=0, description="bottom row (inclusive)")
+    count: int = Field(1, ge=0, description="humans who walk only within this rectangle")
 
     @model_validator(mode="after")
-    def _pause_order(self):
-        lo, hi = self.pause_s
-        if lo < 0 or hi < lo:
-            raise ValueError("pause_s must be [min, max] with 0 <= min <= max")
+    def _corners(self):
+        if self.x1 < self.x0 or self.y1 < self.y0:
+            raise ValueError(f"need x0 <= x1 and y0 <= y1 (got x {self.x0}..{self.x1}, y {self.y0}..{self.y1})")
+        return self
+
+
+def _min_max(value: Any) -> Any:
+    """A number means a fixed time: [v, v]."""
+    return (value, value) if isinstance(value, (int, float)) and not isinstance(value, bool) else value
+
+
+def _check_min_max(name: str, pair: tuple[float, float]) -> None:
+    lo, hi = pair
+    if lo < 0 or hi < lo:
+        raise ValueError(f"{name} must be [min, max] with 0 <= min <= max")
+
+
+class HumanConfig(Strict):
+    """People walking the aisles (obstacles for robots)."""
+    count: int = Field(0, ge=0, description="number of humans; with zones, leave it out to take the sum of the zone counts")
+    model: Literal["random", "picker"] = Field(
+        "random", description="random: walk between random waypoints; picker: walk to a random slot's access "
+        "cell, pause pick_s, walk to a free cell next to a random outbound station, pause pause_s, repeat")
+    speed: float = Field(0.8, gt=0, description="cells per second")
+    pause_s: tuple[float, float] = Field((2.0, 10.0), description="uniform pause at each waypoint [min, max] "
+                                         "(picker: at the station)")
+    pick_s: tuple[float, float] = Field((5.0, 15.0), description="picker: uniform pause at a pick location "
+                                        "[min, max]; a single number means a fixed time")
+    patience_s: float = Field(4.0, gt=0, description="wait for a taken cell before choosing a new waypoint")
+    zones: list[HumanZone] = Field(default_factory=list, description="rectangles {x0, y0, x1, y1, count}: "
+                                   "each zone's humans are placed and walk only inside it (empty = the whole floor)")
+
+    @field_validator("pick_s", mode="before")
+    @classmethod
+    def _fixed_pick(cls, value: Any) -> Any:
+        """A single number is a fixed pick time."""
+        return _min_max(value)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _count_from_zones(cls, data: Any) -> Any:
+        """With zones and no count, count is the sum of the zone counts."""
+        zones = data.get("zones") if isinstance(data, dict) else None
+        if isinstance(zones, list) and zones and "count" not in data:
+            counts = [z.get("count", 1) if isinstance(z, dict) else getattr(z, "count", None) for z in zones]
+            if all(isinstance(c, int) and not isinstance(c, bool) for c in counts):
+                data = {**data, "count": sum(counts)}  # bad counts: left to the field checks
+        return data
+
+    @model_validator(mode="after")
+    def _checks(self):
+        _check_min_max("pause_s", self.pause_s)
+        _check_min_max("pick_s", self.pick_s)
+        if self.zones:
+            total = sum(z.count for z in self.zones)
+            if total != self.count:
+                raise ValueError(f"humans.count ({self.count}) must equal the sum of the humans.zones counts "
+                                 f"({total}); leave humans.count out to take that sum")
         return self
 
 
 class SafetyConfig(Strict):
-    """Protective field around moving robots."""
-    protective_distance: int = Field(1, ge=0, description="cells (Chebyshev) around a robot; a human inside is a near miss")
+    """Protective field around moving robots.
+
+    The protective distance approximates a robot's stopping envelope,
+    r = v * response_s + v**2 / (2 * brake_decel) + margin_cells (cells, v =
+    robots.speed in cells/s), rounded up to whole cells.
+    """
+    protective_distance: int = Field(
+        1, ge=0, description="cells (Chebyshev) around a robot; a human inside is a near miss. It approximates "
+        "r = v*response_s + v^2/(2*brake_decel) + margin_cells (v = robots.speed), rounded up: given explicitly it "
+        "wins, else it is computed from response_s and brake_decel when they are given, else 1")
+    response_s: float | None = Field(None, ge=0, description="robot reaction time t_response, s (for the formula)")
+    brake_decel: float | None = Field(None, gt=0, description="robot braking deceleration a_brake, cells/s^2 (for the formula)")
+    margin_cells: float | None = Field(None, ge=0, description="extra margin, cells (for the formula; 0 if left out)")
+    stop: bool = Field(False, description="safety stops: a robot does not enter a cell within the protective "
+                       "distance of a human; it waits (rechecking) for at most its patience, then moves as usual")
+    recheck_s: float = Field(0.5, gt=0, description="how often a robot in a safety stop looks again, s")
+
+    @model_validator(mode="after")
+    def _formula(self):
+        given = [k for k in ("response_s", "brake_decel", "margin_cells") if getattr(self, k) is not None]
+        if given and (self.response_s is None or self.brake_decel is None):
+            raise ValueError(f"the protective-distance formula needs both response_s and brake_decel (got {', '.join(given)})")
+        return self
+
+    def formula_distance(self, speed: float) -> int | None:
+        """Cells of r = v*t_response + v^2/(2*a_brake) + margin, rounded up; None without the formula's fields."""
+        if self.response_s is None or self.brake_decel is None:
+            return None
+        r = speed * self.response_s + speed ** 2 / (2 * self.brake_decel) + (self.margin_cells or 0.0)
+        return int(math.ceil(round(r, 9)))
 
 
 class ProfilePoint(Strict):
@@ -183,6 +267,14 @@ class Scenario(Strict):
     def _warmup(self):
         if self.warmup_s >= self.duration_s:
             raise ValueError(f"key warmup_s: {self.warmup_s} must be below duration_s ({self.duration_s})")
+        return self
+
+    @model_validator(mode="after")
+    def _protective_distance(self):
+        """Without an explicit protective_distance, the formula (when given) sets it."""
+        r = self.safety.formula_distance(self.robots.speed)
+        if r is not None and "protective_distance" not in self.safety.model_fields_set:
+            self.safety.protective_distance = r
         return self
 
     @property

@@ -64,8 +64,8 @@ def simulate(scenario: Scenario, events_path: str | Path | None = None,
         raise InputError(f"{layout.source}: the layout has no station")
     log = EventLog(events_path)
     started = time.perf_counter()
-    world = World(scenario, layout, log, policy_dirs)
     try:
+        world = World(scenario, layout, log, policy_dirs)
         world.start()
     except ValueError as err:
         raise InputError(f"{scenario.name}: {err}") from None

@@ -1,4 +1,4 @@
-"""Cell holding and the near-miss watch.
+"""Cell holding, the near-miss watch and safety stops.
 
 Each cell behaves as a capacity-1 resource: an agent takes the next cell
 before it lets go of the current one, so no two agents share a cell and no
@@ -7,6 +7,12 @@ patience, then the move counts as ``blocked``. The cells are a holder map
 with a FIFO of waiting events rather than one ``simpy.Resource`` each:
 a Resource costs two extra kernel events per move (request and release),
 which made moves about 3x slower in our benchmark.
+
+With safety stops on, a robot (any agent not placed as a human) does not
+enter a cell within the protective distance of a human: it logs one
+``safety_stop`` and looks again every ``recheck_s`` until the cell is clear,
+for at most its patience; then the move goes on as usual (into the cell if it
+is free, else waiting for it).
 """
 from __future__ import annotations
 
@@ -21,15 +27,19 @@ from .layout import Cell
 class Traffic:
     """Who holds which cell, who waits for it, and which robot is near which human."""
 
-    def __init__(self, env: simpy.Environment, log: EventLog, protective_distance: int = 1):
+    def __init__(self, env: simpy.Environment, log: EventLog, protective_distance: int = 1,
+                 safety_stop: bool = False, recheck_s: float = 0.5):
         self.env = env
         self.log = log
         self.radius = protective_distance
+        self.safety_stop = safety_stop
+        self.recheck_s = recheck_s
         self.holder: dict[Cell, str] = {}
         self.position: dict[str, Cell] = {}
         self.humans: set[str] = set()
         self._queue: dict[Cell, deque] = defaultdict(deque)
         self._near: dict[str, set[str]] = {}
+        self._parted: dict[tuple[str, str], float] = {}  # (robot, human) -> when they last came apart
         self._waits: dict[str, Cell] = {}
         self._field: dict[Cell, int] = {}  # cells within the protective distance of a human: how many
         self._parked: dict[str, simpy.Event] = {}
@@ -50,8 +60,13 @@ class Traffic:
     def enter(self, agent: str, cell: Cell, patience: float, until: simpy.Event | None = None):
         """Process: move *agent* into the adjacent *cell*; returns True if it moved.
 
-        Waits up to *patience* (or until *until* fires) for a taken cell.
+        Waits up to *patience* (or until *until* fires) for a taken cell; a
+        robot in a safety stop first waits up to *patience* for the cell to clear.
         """
+        if self.safety_stop and cell in self._field and agent not in self.humans:
+            interrupted = yield from self._stop_for_humans(agent, cell, patience, until)
+            if interrupted:
+                return False
         if cell in self.holder:
             x, y = self.position[agent]
             holder = self.holder[cell]
@@ -84,6 +99,32 @@ class Traffic:
         self.log.move(self.env.now, agent, cell[0], cell[1])
         self._watch(agent)
         return True
+
+    def _stop_for_humans(self, agent: str, cell: Cell, patience: float, until: simpy.Event | None):
+        """Process: a safety stop before *cell* until it is clear or the patience is over; True if *until* fired."""
+        x, y = self.position[agent]
+        self.log.add(self.env.now, "safety_stop", agent, x, y, other=self.nearest_human(cell))
+        deadline = self.env.now + patience
+        while cell in self._field:
+            left = deadline - self.env.now
+            if left <= 1e-9:
+                return False
+            if until is not None and until.processed:
+                return True
+            tick = self.env.timeout(min(self.recheck_s, left))
+            yield tick if until is None else self.env.any_of([tick, until])
+        return False
+
+    def nearest_human(self, cell: Cell) -> str | None:
+        """The human nearest *cell* (Chebyshev; name order on ties) within the protective distance."""
+        cx, cy = cell
+        best = None
+        for human in self.humans:
+            hx, hy = self.position[human]
+            d = max(abs(hx - cx), abs(hy - cy))
+            if d <= self.radius and (best is None or (d, human) < best):
+                best = (d, human)
+        return best[1] if best else None
 
     def park(self, agent: str) -> simpy.Event:
         """*agent* stands idle; the event fires when someone waits for its cell."""
@@ -137,7 +178,11 @@ class Traffic:
                     del field[k]
 
     def _watch(self, agent: str) -> None:
-        """Log a near miss for each robot-human pair that came within the protective distance."""
+        """Log a near miss for each robot-human pair that came within the protective distance.
+
+        Moves of one instant are handled one after the other, so a pair can come
+        apart and together again within it; that is one encounter, logged once.
+        """
         if self.radius <= 0 or not self.humans:
             return
         x, y = self.position[agent]
@@ -145,20 +190,23 @@ class Traffic:
         if not is_human and (x, y) not in self._field and not self._near[agent]:
             return  # no human near, none was: the common case
         r = self.radius
-        now_near = set()
+        now_near: dict[str, int] = {}  # other agent -> its separation from *agent*
         for dy in range(-r, r + 1):
             for dx in range(-r, r + 1):
                 other = self.holder.get((x + dx, y + dy))
                 if other is not None and other != agent and (other in self.humans) != is_human:
-                    now_near.add(other)
+                    # an agent granted a cell it has not entered yet holds two: the nearer counts
+                    now_near[other] = min(now_near.get(other, r), max(abs(dx), abs(dy)))
         before = self._near[agent]
-        for other in sorted(now_near - before):  # sorted: set order varies with PYTHONHASHSEED
+        now = self.env.now
+        for other in sorted(now_near.keys() - before):  # sorted: set order varies with PYTHONHASHSEED
             self._near[other].add(agent)
             robot, human = (other, agent) if is_human else (agent, other)
+            if self._parted.pop((robot, human), None) == now:
+                continue  # they parted earlier in this same instant (one moved off, the other followed)
             rx, ry = self.position[robot]
-            hx, hy = self.position[human]
-            self.log.add(self.env.now, "near_miss", robot, rx, ry, other=human,
-                         value=float(max(abs(rx - hx), abs(ry - hy))))
-        for other in before - now_near:
+            self.log.add(now, "near_miss", robot, rx, ry, other=human, value=float(now_near[other]))
+        for other in before - now_near.keys():
             self._near[other].discard(agent)
-        self._near[agent] = now_near
+            self._parted[(other, agent) if is_human else (agent, other)] = now
+        self._near[agent] = set(now_near)

@@ -4,10 +4,11 @@ from __future__ import annotations
 import numpy as np
 import simpy
 
-from .agents.humans import Human
+from .agents.humans import Human, human_areas
 from .agents.robots import Robot
 from .dispatch import Dispatcher
 from .distances import DistanceMaps
+from .errors import InputError
 from .eventlog import EventLog
 from .layout import Cell, Layout
 from .orders import Order, OrderSource, SkuCatalogue
@@ -61,15 +62,40 @@ def home_cells(layout: Layout, distances: DistanceMaps, n: int) -> list[Cell]:
     raise ValueError(f"the layout has room for {len(homes)} robots, not {n}")
 
 
-def queue_point(layout: Layout, distances: DistanceMaps, cells: tuple[Cell, ...]) -> Cell:
-    """Where robots wait for a station: an open free cell two steps from it (one if none)."""
-    dist = np.min([distances.to(c) for c in cells], axis=0)
-    for want in (2, 1):
-        ys, xs = np.nonzero(dist == want)
-        cands = [(x, y) for x, y in zip(xs.tolist(), ys.tolist()) if (x, y) not in layout.station_cells]
-        if cands:
-            return min(cands, key=lambda c: (-len(layout.neighbours(c)), c[1], c[0]))
-    return cells[0]
+def queue_cells(layout: Layout, distances: DistanceMaps, homes: list[Cell], wanted: int) -> dict[str, list[Cell]]:
+    """Cells where robots wait for each station, up to *wanted* per station.
+
+    Free cells 2 to 8 steps from the station that are no station cell, no
+    neighbour of one, no slot access cell and no home, on open floor (most
+    free 8-neighbours first, then nearest), never 4-adjacent to another queue
+    cell, so waiting robots neither block a station's exit nor wall off the
+    floor. Each cell serves one station.
+    """
+    banned = set(layout.station_cells) | set(layout.access_cells) | set(homes)
+    for c in layout.station_cells:
+        banned.update(layout.neighbours(c))
+    taken: set[Cell] = set()
+
+    def openness(c: Cell) -> int:
+        x, y = c
+        return sum(layout.is_free((x + dx, y + dy)) for dx in (-1, 0, 1) for dy in (-1, 0, 1))
+
+    out = {}
+    for station in layout.stations:
+        dist = np.min([distances.to(c) for c in station.cells], axis=0)
+        ys, xs = np.nonzero((dist >= 2) & (dist <= 8))
+        cands = [(x, y) for x, y in zip(xs.tolist(), ys.tolist()) if (x, y) not in banned]
+        cands.sort(key=lambda c: (-openness(c), int(dist[c[1], c[0]]), c[1], c[0]))
+        chosen: list[Cell] = []
+        for c in cands:
+            if len(chosen) == wanted:
+                break
+            if c in taken or any(nb in taken for nb in layout.neighbours(c)):
+                continue
+            chosen.append(c)
+            taken.add(c)
+        out[station.id] = chosen
+    return out
 
 
 class World:
@@ -91,12 +117,21 @@ class World:
                               [c for s in layout.stations_of("outbound") for c in s.cells],
                               self.catalogue.rank, len(self.catalogue.ids), self.rng["slotting"])
         self.slotter = make_slotter(scenario.policies.slotting, context, policy_dirs.get("slotting"))
-        self.traffic = Traffic(self.env, log, scenario.safety.protective_distance)
-        self.dispatcher = Dispatcher(self, scenario.robots.dispatch, scenario.robots.station_wip)
+        safety = scenario.safety
+        self.traffic = Traffic(self.env, log, safety.protective_distance, safety.stop, safety.recheck_s)
+        if hasattr(self.router, "observe"):
+            self.router.observe(self.traffic.holder)
         self.station_cells = {s.id: simpy.Store(self.env) for s in layout.stations}
         for s in layout.stations:
             self.station_cells[s.id].items.extend(s.cells)
-        self.queue_points = {s.id: queue_point(layout, self.distances, s.cells) for s in layout.stations}
+        self.homes = home_cells(layout, self.distances, scenario.robots.count)
+        wip = scenario.robots.station_wip
+        waiting = max((wip - 1) * s.capacity for s in layout.stations) if layout.stations else 0
+        queues = queue_cells(layout, self.distances, self.homes, waiting)
+        self.queue_cells = {sid: simpy.Store(self.env) for sid in queues}
+        for sid, cells in queues.items():
+            self.queue_cells[sid].items.extend(cells)
+        self.dispatcher = Dispatcher(self, scenario.robots.dispatch)
         self.open_lines: dict[str, int] = {}
         self.deadlocks_seen: dict[frozenset, float] = {}
         self.orders: dict[str, Order] = {}
@@ -108,11 +143,13 @@ class World:
     def start(self) -> None:
         """Log the slots and stock, place the agents, start every process."""
         self._stock_slots()
-        homes = home_cells(self.layout, self.distances, self.config.robots.count)
+        homes = self.homes
         robot_seeds = self.rng["robots"].bit_generator.seed_seq.spawn(len(homes))
         for i, (home, ss) in enumerate(zip(homes, robot_seeds)):
             robot = Robot(self, i, home, np.random.default_rng(ss))
             self.traffic.place(robot.name, home)
+            if getattr(self.router, "timed", False):
+                self.router.hold(robot.name, home, 0)
             self.env.process(robot.run())
         self._start_humans(set(homes))
         self.source.start()
@@ -130,25 +167,33 @@ class World:
                 log.add(0.0, "stock", None, *slot.access, slot=slot.id, qty=qty, sku=skus[i])
 
     def _start_humans(self, taken: set[Cell]) -> None:
-        """Place humans on random free cells and start their walks."""
-        n = self.config.humans.count
-        if not n:
+        """Place humans on random free cells of their areas (zones, else the floor) and start their walks."""
+        cfg = self.config.humans
+        n = cfg.count
+        if not n and not cfg.zones:
             return
+        areas = human_areas(self.layout, self.distances, cfg, self.config.source)  # zones checked even if empty
         rng = self.rng["placement"]
-        walk = list(self.layout.walkways) or [c for c in self.layout.free_cells if c not in self.layout.station_cells]
-        anchor = self.layout.stations[0].cells[0]
-        dmap = self.distances.to(anchor)
-        walk = [c for c in walk if dmap[c[1], c[0]] >= 0]
-        waypoints = [walk[i] for i in sorted(rng.choice(len(walk), min(MAX_WAYPOINTS, len(walk)), replace=False))]
-        spots = [c for c in walk if c not in taken]
-        if len(spots) < n:
-            raise ValueError(f"no room for {n} humans")
-        starts = rng.choice(len(spots), n, replace=False)
         seeds = self.rng["humans"].bit_generator.seed_seq.spawn(n)
-        for i in range(n):
-            human = Human(self, i, waypoints, np.random.default_rng(seeds[i]))
-            self.traffic.place(human.name, spots[int(starts[i])], human=True)
-            self.env.process(human.run())
+        taken = set(taken)
+        index = 0
+        for area in areas:
+            if not area.count:
+                continue
+            walk = area.cells
+            waypoints = [walk[i] for i in sorted(rng.choice(len(walk), min(MAX_WAYPOINTS, len(walk)), replace=False))]
+            spots = [c for c in walk if c not in taken]
+            if len(spots) < area.count:
+                if cfg.zones:
+                    raise InputError(f"{self.config.source}: key {area.key}: room for {len(spots)} humans "
+                                     f"inside the rectangle, not {area.count}")
+                raise ValueError(f"no room for {n} humans")
+            for k in rng.choice(len(spots), area.count, replace=False):
+                human = Human(self, index, area, waypoints, np.random.default_rng(seeds[index]))
+                self.traffic.place(human.name, spots[int(k)], human=True)
+                taken.add(spots[int(k)])
+                self.env.process(human.run())
+                index += 1
 
     def service_time(self, mean_s: float) -> float:
         """A gamma-distributed service time with the scenario's coefficient of variation."""

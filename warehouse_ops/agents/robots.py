@@ -5,6 +5,7 @@ import numpy as np
 import simpy
 
 from ..layout import Cell
+from ..routing.reserve import tick_of
 from ..tasks import Task
 
 
@@ -85,7 +86,12 @@ class Robot:
         if not get.triggered:
             x, y = self.cell
             w.log.add(w.env.now, "wait", self.name, x, y, order=task.order)
-            yield from self.travel(w.queue_points[task.station.id], until=get)
+            queue = w.queue_cells[task.station.id]
+            spot = yield queue.get()  # the dispatch cap keeps one free for every robot that waits
+            yield from self.travel(spot, until=get)
+            if self.cell == spot and not get.triggered:
+                yield get
+            queue.put(spot)
         cell = yield get
         yield from self.travel(cell)
         yield w.env.timeout(w.service_time(mean_s))
@@ -94,18 +100,26 @@ class Robot:
         return cell
 
     def travel(self, goal: Cell, until: simpy.Event | None = None):
-        """Process: drive to *goal* cell by cell, re-planning when blocked; stop early if *until* fires."""
+        """Process: go to *goal* by the run's routing policy; stop early if *until* fires."""
+        router = self.world.router
+        if getattr(router, "timed", False):
+            yield from self.follow_plans(goal, until)
+        else:
+            yield from self.drive(goal, router.plan, until)
+
+    def drive(self, goal: Cell, plan, until: simpy.Event | None = None):
+        """Process: drive to *goal* cell by cell with paths from *plan*, re-planning when blocked."""
         w = self.world
         traffic, router = w.traffic, w.router
         patience, step_s = w.config.robots.patience_s, 1.0 / w.config.robots.speed
-        path = router.plan(self.cell, goal)
+        path = plan(self.cell, goal)
         i = 1
         while self.cell != goal:
             if until is not None and until.triggered:
                 return
             if path is None or i >= len(path):
                 yield from self.step_aside(until)
-                path, i = router.plan(self.cell, goal), 1
+                path, i = plan(self.cell, goal), 1
                 continue
             nxt = path[i]
             moved = yield from traffic.enter(self.name, nxt, patience, until)
@@ -117,11 +131,57 @@ class Robot:
                 return
             elif self.break_deadlock(nxt, until):
                 yield from self.step_aside(until, avoid=nxt)
-                path, i = router.plan(self.cell, goal), 1
+                path, i = plan(self.cell, goal), 1
             elif nxt != goal:
                 x, y = self.cell
                 w.log.add(w.env.now, "replan", self.name, x, y, other=traffic.holder.get(nxt))
-                path, i = router.plan(self.cell, goal, frozenset([nxt])), 1
+                path, i = plan(self.cell, goal, frozenset([nxt])), 1
+
+    def follow_plans(self, goal: Cell, until: simpy.Event | None = None):
+        """Process: follow reserved (cell, tick) plans; plan again at a plan's end or when pushed off it.
+
+        A robot whose plans keep it standing for its patience (robots resting in
+        its way, as in a head-on meeting in a one-wide aisle) drops its
+        reservations and drives the rest of the way like ``astar`` (wait,
+        re-plan, break wait-for cycles), then rests at the goal again.
+        """
+        w = self.world
+        env, router = w.env, w.router
+        step_s = 1.0 / w.config.robots.speed
+        stuck_after = max(1, round(w.config.robots.patience_s / step_s))
+        stays = 0
+        while self.cell != goal:
+            if until is not None and until.triggered:
+                router.hold(self.name, self.cell, tick_of(env.now, step_s))
+                return
+            tick = tick_of(env.now, step_s)
+            if tick * step_s > env.now:
+                yield env.timeout(tick * step_s - env.now)
+            plan = router.plan(self.cell, goal, agent=self.name, tick=tick)
+            if plan is None or stays >= stuck_after:
+                router.release(self.name)
+                yield from self.drive(goal, router.fallback.plan, until)
+                router.hold(self.name, self.cell, tick_of(env.now, step_s))
+                return
+            if len(plan) == 1:
+                stays += 1
+                yield env.timeout(step_s)
+                continue
+            stays = 0
+            for k, nxt in enumerate(plan[1:], 1):
+                if until is not None and until.triggered:
+                    break
+                if nxt != self.cell:
+                    moved = yield from w.traffic.enter(self.name, nxt, step_s / 2, until)
+                    if not moved:
+                        x, y = self.cell
+                        w.log.add(env.now, "replan", self.name, x, y, other=w.traffic.holder.get(nxt))
+                        break
+                    self.left_cell()
+                late = env.now - (tick + k - 1) * step_s > 1e-9
+                yield env.timeout(step_s)
+                if late:
+                    break  # off the reserved schedule: plan again from here
 
     def left_cell(self) -> None:
         """After the first move off a station cell, hand that cell back to its queue."""

@@ -1,0 +1,185 @@
+"""``astar-reserve``: prioritised, windowed space-time A* with a reservation table.
+
+Cooperative A* in the style of WHCA* (Silver 2005). Time runs in ticks of
+one robot step (``1 / robots.speed`` seconds). A robot plans a path of
+(cell, tick) states from the next tick on, for at most ``window`` ticks,
+avoiding what other robots have reserved:
+
+* a vertex: another robot is in the cell at that tick;
+* an edge: another robot crosses the same edge the other way in the same
+  tick (no swaps);
+* a rest: the cell where another robot's plan ends belongs to it from its
+  arrival on, until it plans again (robots doing service, parked robots).
+
+A plan ends at the goal when it is reachable within the window (and the goal
+is free to rest in from then on), otherwise at the state of the last tick that
+is nearest the goal by true distance (the goal's BFS map, the heuristic); the
+robot plans again when it gets there. Cells held by agents the table does not
+know (humans, robots that have not planned yet) are blocked for the first
+``predict`` ticks (default: the whole window), the humans' predicted occupancy: they stand still.
+
+Priority rule: first come, first served. A robot plans against every
+reservation already made and never changes another robot's plan; a robot
+that falls off its plan (a human in the way) drops its reservations and plans
+again, last in line. The bounded window and node budget keep each plan's cost
+flat however many robots there are. A robot that stays stuck (its plans keep
+it standing for its patience) drives on like ``astar`` (``fallback``) until
+it reaches its goal.
+"""
+from __future__ import annotations
+
+import heapq
+import math
+
+from ..distances import DistanceMaps
+from ..layout import Cell, Layout
+from .astar import AStarRouter
+from .base import register
+
+WAIT_AND_MOVES = ((0, 0), (0, -1), (0, 1), (-1, 0), (1, 0))
+
+
+@register("astar-reserve")
+class ReservationRouter:
+    """Space-time A* over a shared reservation table; robots follow their plans tick by tick."""
+    timed = True
+
+    def __init__(self, layout: Layout, distances: DistanceMaps, policy_dir: str | None = None,
+                 window: int = 16, predict: int = 16, max_nodes: int = 2000):
+        self.layout = layout
+        self.fallback = AStarRouter(layout, distances)
+        self.distances = distances
+        self.window = window
+        self.predict = predict
+        self.max_nodes = max_nodes
+        self.vertex: dict[tuple[Cell, int], str] = {}
+        self.edge: dict[tuple[Cell, Cell, int], str] = {}
+        self.rest: dict[Cell, tuple[str, int]] = {}
+        self.last_use: dict[Cell, dict[str, int]] = {}
+        self.owned: dict[str, list] = {}
+        self.holder: dict[Cell, str] = {}
+
+    def observe(self, holder: dict[Cell, str]) -> None:
+        """See which agent holds which cell right now (the simulator's traffic map)."""
+        self.holder = holder
+
+    def plan(self, start: Cell, goal: Cell, avoid: frozenset[Cell] = frozenset(), *,
+             agent: str = "?", tick: int = 0) -> list[Cell] | None:
+        """Cells for ticks tick, tick+1, ... (repeats are waits); reserves them for *agent*."""
+        self.release(agent)
+        dmap = self.distances.to(goal)
+        if dmap[start[1], start[0]] < 0:
+            return None
+        states = self._search(start, goal, dmap, agent, tick, avoid)
+        self._reserve(agent, states, tick)
+        return states
+
+    def release(self, agent: str) -> None:
+        """Drop every reservation of *agent*."""
+        for kind, key in self.owned.pop(agent, ()):
+            if kind == "v":
+                if self.vertex.get(key) == agent:
+                    del self.vertex[key]
+                uses = self.last_use.get(key[0])
+                if uses is not None:
+                    uses.pop(agent, None)
+                    if not uses:
+                        del self.last_use[key[0]]
+            elif kind == "e":
+                if self.edge.get(key) == agent:
+                    del self.edge[key]
+            elif self.rest.get(key, (None,))[0] == agent:
+                del self.rest[key]
+
+    def hold(self, agent: str, cell: Cell, tick: int) -> None:
+        """*agent* stays at *cell* from *tick* on (it stopped off-plan)."""
+        self.release(agent)
+        self._reserve(agent, [cell], tick)
+
+    def _free(self, agent: str, cell: Cell, t: int, t0: int) -> bool:
+        """May *agent* be in *cell* at tick *t*?"""
+        other = self.vertex.get((cell, t))
+        if other is not None and other != agent:
+            return False
+        rest = self.rest.get(cell)
+        if rest is not None and rest[0] != agent and rest[1] <= t:
+            return False
+        if t - t0 <= self.predict:
+            held = self.holder.get(cell)
+            if held is not None and held != agent and held not in self.owned:
+                return False
+        return True
+
+    def _restable(self, agent: str, cell: Cell, t: int) -> bool:
+        """May *agent* stay in *cell* from tick *t* on (nobody else passes later)?"""
+        uses = self.last_use.get(cell)
+        return not uses or all(u < t for a, u in uses.items() if a != agent)
+
+    def _search(self, start, goal, dmap, agent, t0, avoid) -> list[Cell]:
+        """Best plan within the window: to the goal if possible, else nearest it at the window's end."""
+        w, h = self.layout.width, self.layout.height
+        free = self.layout.free
+        horizon = t0 + self.window
+        best_end, best_key = (start, t0), (int(dmap[start[1], start[0]]), 0)
+        parent = {(start, t0): None}
+        heap = [(int(dmap[start[1], start[0]]), 0, start, t0)]
+        nodes = 0
+        while heap and nodes < self.max_nodes:
+            f, neg_g, cell, t = heapq.heappop(heap)
+            nodes += 1
+            d = int(dmap[cell[1], cell[0]])
+            if cell == goal and self._restable(agent, cell, t):
+                return self._unwind(parent, (cell, t))
+            if t == horizon:
+                key = (d, t)
+                if key < best_key and self._restable(agent, cell, t):
+                    best_end, best_key = (cell, t), key
+                continue
+            for dx, dy in WAIT_AND_MOVES:
+                nxt = (cell[0] + dx, cell[1] + dy)
+                if not (0 <= nxt[0] < w and 0 <= nxt[1] < h) or not free[nxt[1], nxt[0]]:
+                    continue
+                if nxt in avoid and nxt != goal:
+                    continue
+                state = (nxt, t + 1)
+                if state in parent or not self._free(agent, nxt, t + 1, t0):
+                    continue
+                if nxt != cell:
+                    other = self.edge.get((nxt, cell, t))
+                    if other is not None and other != agent:
+                        continue
+                parent[state] = (cell, t)
+                g = t + 1 - t0
+                heapq.heappush(heap, (g + int(dmap[nxt[1], nxt[0]]), -g, nxt, t + 1))
+        if best_end == (start, t0):
+            return [start]  # nothing better: stay, which our own rest keeps free
+        return self._unwind(parent, best_end)
+
+    @staticmethod
+    def _unwind(parent: dict, state) -> list[Cell]:
+        out = []
+        while state is not None:
+            out.append(state[0])
+            state = parent[state]
+        return out[::-1]
+
+    def _reserve(self, agent: str, cells: list[Cell], t0: int) -> None:
+        """Reserve vertices and edges of a plan and a rest at its end."""
+        owned = self.owned.setdefault(agent, [])
+        for k, cell in enumerate(cells):
+            t = t0 + k
+            self.vertex[(cell, t)] = agent
+            owned.append(("v", (cell, t)))
+            self.last_use.setdefault(cell, {})[agent] = t
+            if k:
+                key = (cells[k - 1], cell, t - 1)
+                self.edge[key] = agent
+                owned.append(("e", key))
+        end = cells[-1]
+        self.rest[end] = (agent, t0 + len(cells) - 1)
+        owned.append(("r", end))
+
+
+def tick_of(now: float, step_s: float) -> int:
+    """The first tick at or after *now*."""
+    return math.ceil(now / step_s - 1e-9)
