@@ -9,7 +9,7 @@ import yaml
 
 from warehouse_ops.errors import InputError
 from warehouse_ops.invariants import check_log
-from warehouse_ops.scenario import load_scenario, scenario_from_dict
+from warehouse_ops.scenario import dump_scenario, load_scenario, scenario_from_dict
 from warehouse_ops.simulation import simulate
 
 from helpers import bad_input, inline_scenario
@@ -172,7 +172,6 @@ def test_pick_s_a_number_is_a_fixed_time():
 
 
 def test_the_resolved_scenario_reloads_with_zones_pickers_and_the_safety_formula(tmp_path):
-    from warehouse_ops.scenario import dump_scenario
     sc = inline_scenario(PICK_FLOOR, humans={"model": "picker", "pick_s": 4,
                                              "zones": [{"x0": 1, "y0": 1, "x1": 7, "y1": 5, "count": 2}]},
                          safety={"response_s": 1.0, "brake_decel": 0.5, "stop": True})

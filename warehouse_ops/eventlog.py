@@ -33,7 +33,7 @@ COLUMNS = tuple(SCHEMA.names)
 EVENTS = (
     "spawn", "move", "wait", "blocked", "replan", "slot", "stock", "order_arrived",
     "order_completed", "task_assigned", "pick", "drop", "receive", "handover",
-    "task_done", "stockout", "putaway_rejected", "near_miss", "deadlock", "end",
+    "task_done", "stockout", "putaway_rejected", "near_miss", "deadlock", "goal_reached", "end",
 )
 
 

@@ -136,6 +136,7 @@ def compute_kpis(df: pd.DataFrame, warmup_s: float = 0.0, wall_time_s: float | N
         "units_picked": int(df.loc[(df["event"] == "pick") & after, "qty"].sum()),
         "units_stored": int(df.loc[(df["event"] == "drop") & after, "qty"].sum()),
         "storage_utilization": float(fill["fill_end"].sum() / capacity) if capacity else 0.0,
+        "goals_reached": int(((df["event"] == "goal_reached") & after).sum()),
         "robots": robots,
         "sim_time_s": end,
         "wall_time_s": float(wall_time_s) if wall_time_s is not None else float("nan"),

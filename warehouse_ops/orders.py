@@ -152,8 +152,9 @@ class OrderSource:
             self.env.process(self._inbound_stream())
         elif self.config.mode == "backlog":
             self.env.process(self._backlog_fill())
-        else:
+        elif self.config.mode == "replay":
             self.env.process(self._replay_stream())
+        # lifelong: no orders; robots chase goals (see lifelong.py)
 
     def completed(self, order: Order) -> None:
         """An order left the system; in backlog mode submit its replacement at once (synchronously)."""

@@ -219,13 +219,21 @@ class ReplayConfig(Strict):
     file: str = Field(..., description="order log CSV t,order,sku,qty,kind, relative to the scenario file")
 
 
+class LifelongConfig(Strict):
+    """Lifelong capacity mode (MAPF benchmarks): every robot always has a goal."""
+    cells: str | None = Field(None, description="CSV kind,x,y of 'start' and 'goal' cells, relative to the scenario "
+                              "file (default: starts = robot homes, goals = free cells beside racks)")
+
+
 class OrdersConfig(Strict):
     """The order streams."""
-    mode: Literal["stream", "backlog", "replay"] = Field("stream", description="stream, closed backlog or replay")
+    mode: Literal["stream", "backlog", "replay", "lifelong"] = Field(
+        "stream", description="stream, closed backlog, replay, or lifelong (robots chase random goals, no orders)")
     outbound: OutboundConfig = Field(default_factory=OutboundConfig)
     inbound: InboundConfig = Field(default_factory=InboundConfig)
     backlog: BacklogConfig = Field(default_factory=BacklogConfig)
     replay: ReplayConfig | None = None
+    lifelong: LifelongConfig = Field(default_factory=LifelongConfig)
 
     @model_validator(mode="after")
     def _replay_file(self):
@@ -326,7 +334,8 @@ def apply_overrides(data: dict, overrides: list[str], source: str) -> dict:
                 if other != parts[1]:
                     data.get("layout", {}).pop(other, None)
         value = _parse_value(value)
-        if parts in (["layout", "map"], ["orders", "replay", "file"]) and isinstance(value, str):
+        if parts in (["layout", "map"], ["orders", "replay", "file"], ["orders", "lifelong", "cells"]) \
+                and isinstance(value, str):
             value = str(Path(value).absolute())  # a path typed on the command line is relative to the cwd
         node[parts[-1]] = value
     return data
@@ -414,6 +423,8 @@ def dump_scenario(scenario: Scenario) -> str:
     layout = data["layout"]
     if "map" in layout:
         layout["map"] = str(scenario.path(layout["map"]).resolve())
+    if data["orders"].get("lifelong", {}).get("cells"):
+        data["orders"]["lifelong"]["cells"] = str(scenario.path(data["orders"]["lifelong"]["cells"]).resolve())
     if data["orders"].get("replay"):
         data["orders"]["replay"]["file"] = str(scenario.path(data["orders"]["replay"]["file"]).resolve())
     return yaml.safe_dump(data, sort_keys=False)

@@ -11,6 +11,7 @@ from .distances import DistanceMaps
 from .errors import InputError
 from .eventlog import EventLog
 from .layout import Cell, Layout
+from .lifelong import chase_goals, choose_starts, lifelong_cells
 from .orders import Order, OrderSource, SkuCatalogue
 from .routing import make_router
 from .scenario import Scenario
@@ -124,7 +125,14 @@ class World:
         self.station_cells = {s.id: simpy.Store(self.env) for s in layout.stations}
         for s in layout.stations:
             self.station_cells[s.id].items.extend(s.cells)
-        self.homes = home_cells(layout, self.distances, scenario.robots.count)
+        n = scenario.robots.count
+        self.goals: list[Cell] = []
+        if scenario.orders.mode == "lifelong":
+            cells = lifelong_cells(scenario, layout, lambda: home_cells(layout, self.distances, n))
+            self.goals = cells["goal"]
+            self.homes = choose_starts(cells["start"], n, self.rng["placement"])
+        else:
+            self.homes = home_cells(layout, self.distances, n)
         wip = scenario.robots.station_wip
         waiting = max((wip - 1) * s.capacity for s in layout.stations) if layout.stations else 0
         queues = queue_cells(layout, self.distances, self.homes, waiting)
@@ -150,7 +158,7 @@ class World:
             self.traffic.place(robot.name, home)
             if getattr(self.router, "timed", False):
                 self.router.hold(robot.name, home, 0)
-            self.env.process(robot.run())
+            self.env.process(chase_goals(robot, self.goals) if self.goals else robot.run())
         self._start_humans(set(homes))
         self.source.start()
 

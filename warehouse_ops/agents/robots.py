@@ -148,7 +148,7 @@ class Robot:
         w = self.world
         env, router = w.env, w.router
         step_s = 1.0 / w.config.robots.speed
-        stuck_after = max(1, round(w.config.robots.patience_s / step_s))
+        stuck_after = max(3, round(w.config.robots.patience_s / step_s))
         stays = 0
         while self.cell != goal:
             if until is not None and until.triggered:
@@ -168,6 +168,8 @@ class Robot:
                 yield env.timeout(step_s)
                 continue
             stays = 0
+            if plan[-1] != goal:
+                plan = plan[:router.window // 2 + 1]  # rolling horizon: plan again half way
             for k, nxt in enumerate(plan[1:], 1):
                 if until is not None and until.triggered:
                     break

@@ -8,13 +8,14 @@ avoiding what other robots have reserved:
 * a vertex: another robot is in the cell at that tick;
 * an edge: another robot crosses the same edge the other way in the same
   tick (no swaps);
-* a rest: the cell where another robot's plan ends belongs to it from its
+* a rest: the goal where another robot's plan ends belongs to it from its
   arrival on, until it plans again (robots doing service, parked robots).
 
 A plan ends at the goal when it is reachable within the window (and the goal
 is free to rest in from then on), otherwise at the state of the last tick that
-is nearest the goal by true distance (the goal's BFS map, the heuristic); the
-robot plans again when it gets there. Cells held by agents the table does not
+is nearest the goal by true distance (the goal's BFS map, the heuristic),
+whose cell stays reserved for another window. The robot follows half of such
+a plan, then plans again (rolling horizon), so windows overlap. Cells held by agents the table does not
 know (humans, robots that have not planned yet) are blocked for the first
 ``predict`` ticks (default: the whole window), the humans' predicted occupancy: they stand still.
 
@@ -71,7 +72,7 @@ class ReservationRouter:
         if dmap[start[1], start[0]] < 0:
             return None
         states = self._search(start, goal, dmap, agent, tick, avoid)
-        self._reserve(agent, states, tick)
+        self._reserve(agent, states, tick, rest=states[-1] == goal)
         return states
 
     def release(self, agent: str) -> None:
@@ -92,9 +93,9 @@ class ReservationRouter:
                 del self.rest[key]
 
     def hold(self, agent: str, cell: Cell, tick: int) -> None:
-        """*agent* stays at *cell* from *tick* on (it stopped off-plan)."""
+        """*agent* stays at *cell* from *tick* on (it stopped off-plan, or parks)."""
         self.release(agent)
-        self._reserve(agent, [cell], tick)
+        self._reserve(agent, [cell], tick, rest=True)
 
     def _free(self, agent: str, cell: Cell, t: int, t0: int) -> bool:
         """May *agent* be in *cell* at tick *t*?"""
@@ -163,9 +164,11 @@ class ReservationRouter:
             state = parent[state]
         return out[::-1]
 
-    def _reserve(self, agent: str, cells: list[Cell], t0: int) -> None:
-        """Reserve vertices and edges of a plan and a rest at its end."""
+    def _reserve(self, agent: str, cells: list[Cell], t0: int, rest: bool) -> None:
+        """Reserve vertices and edges of a plan; at its end a rest (at the goal) or a window-long hold."""
         owned = self.owned.setdefault(agent, [])
+        if not rest:
+            cells = cells + [cells[-1]] * self.window
         for k, cell in enumerate(cells):
             t = t0 + k
             self.vertex[(cell, t)] = agent
@@ -175,9 +178,10 @@ class ReservationRouter:
                 key = (cells[k - 1], cell, t - 1)
                 self.edge[key] = agent
                 owned.append(("e", key))
-        end = cells[-1]
-        self.rest[end] = (agent, t0 + len(cells) - 1)
-        owned.append(("r", end))
+        if rest:
+            end = cells[-1]
+            self.rest[end] = (agent, t0 + len(cells) - 1)
+            owned.append(("r", end))
 
 
 def tick_of(now: float, step_s: float) -> int:
