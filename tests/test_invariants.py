@@ -23,8 +23,9 @@ layouts = st.builds(
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(cfg=layouts, robots=st.integers(1, 10), humans=st.integers(0, 4), seed=st.integers(0, 2**31),
        slotting=st.sampled_from(["emptiest", "closest-open", "random", "abc"]),
+       routing=st.sampled_from(["astar", "astar-reserve"]),
        fill=st.sampled_from([0.0, 0.5, 0.95]))
-def test_every_run_obeys_the_invariants(cfg, robots, humans, seed, slotting, fill):
+def test_every_run_obeys_the_invariants(cfg, robots, humans, seed, slotting, routing, fill):
     try:
         text = generate_layout_text(cfg)
     except Exception:  # infeasible generator parameters: not this test's subject
@@ -36,10 +37,11 @@ def test_every_run_obeys_the_invariants(cfg, robots, humans, seed, slotting, fil
         "robots": {"count": robots, "patience_s": 1.5},
         "humans": {"count": humans},
         "orders": {"outbound": {"rate_per_hour": 300}, "inbound": {"rate_per_hour": 150}},
-        "policies": {"slotting": slotting},
+        "policies": {"slotting": slotting, "routing": routing},
     })
+    budget = 60 * (robots + humans + 1) * 400  # kernel events: far above any real run, so a hang fails
     try:
-        result = simulate(sc)
+        result = simulate(sc, max_events=budget)
     except Exception as err:
         if "room for" in str(err) or "no room" in str(err):
             return  # more agents than the floor holds is an input error, tested elsewhere

@@ -101,10 +101,22 @@ def stock_conserved(df: pd.DataFrame) -> list[str]:
     return out
 
 
+def tasks_end_or_open(df: pd.DataFrame) -> list[str]:
+    """Each robot alternates task_assigned / task_done: every task ends, or is its one open task at the end."""
+    ev = df[df["event"].isin(["task_assigned", "task_done"])][["agent", "event"]]
+    out = []
+    for agent, g in ev.groupby(ev["agent"].astype(str)):
+        seq = g["event"].astype(str).tolist()
+        if any(a == b for a, b in zip(seq, seq[1:])) or (seq and seq[0] != "task_assigned"):
+            out.append(f"{agent}: tasks do not alternate assigned/done")
+    return out[:5]
+
+
 def check_log(df: pd.DataFrame, free: np.ndarray | None = None) -> list[str]:
     """Every invariant of the CONTRACT; an empty list means the log is sound."""
     problems = []
-    for check in (time_order, one_agent_per_cell, no_swaps, slot_bounds, orders_once, stock_conserved):
+    for check in (time_order, one_agent_per_cell, no_swaps, slot_bounds, orders_once, stock_conserved,
+                  tasks_end_or_open):
         problems += check(df)
     problems += unit_moves(df, free)
     return problems

@@ -55,10 +55,25 @@ def _progress(world: World, duration: float):
     bar.close()
 
 
+def run_until(env, until: float, max_events: int | None = None) -> None:
+    """``env.run(until)``, or step by step with a budget: more than *max_events* is a hang."""
+    if max_events is None:
+        env.run(until=until)
+        return
+    for _ in range(max_events):
+        if env.peek() > until:
+            return
+        env.step()
+    raise RuntimeError(f"more than {max_events} events before t={until}: the run hangs")
+
+
 def simulate(scenario: Scenario, events_path: str | Path | None = None,
              policy_dirs: dict[str, str] | None = None, progress: bool | None = None,
-             layout: Layout | None = None) -> RunResult:
-    """Run *scenario* for its duration; the log goes to *events_path* (or memory)."""
+             layout: Layout | None = None, max_events: int | None = None) -> RunResult:
+    """Run *scenario* for its duration; the log goes to *events_path* (or memory).
+
+    *max_events* bounds the kernel events (a guard for tests: no run may hang).
+    """
     layout = layout or build_layout(scenario)
     if scenario.robots.count and not layout.stations:
         raise InputError(f"{layout.source}: the layout has no station")
@@ -73,7 +88,7 @@ def simulate(scenario: Scenario, events_path: str | Path | None = None,
         progress = sys.stderr.isatty()
     if progress:
         world.env.process(_progress(world, scenario.duration_s))
-    world.env.run(until=scenario.duration_s)
+    run_until(world.env, scenario.duration_s, max_events)
     log.add(scenario.duration_s, "end")
     wall = time.perf_counter() - started
     log.metadata["wall_time_s"] = repr(wall)

@@ -1,0 +1,92 @@
+"""astar-reserve: the reservation table, plans that never conflict, and a win over astar when it is tight."""
+from __future__ import annotations
+
+import numpy as np
+
+from warehouse_ops.distances import DistanceMaps
+from warehouse_ops.layout import parse_layout_text
+from warehouse_ops.routing.reserve import ReservationRouter, tick_of
+from warehouse_ops.scenario import load_scenario
+from warehouse_ops.simulation import simulate
+
+CORRIDOR = "#########\n#P......#\n#########\n"
+BAY = "#########\n#P......#\n###.#####\n#########\n"
+
+
+def router(text):
+    layout = parse_layout_text(text)
+    return ReservationRouter(layout, DistanceMaps(layout.free), window=12)
+
+
+def conflicts(plans):
+    """(vertex, swap) conflicts among plans given as {agent: (tick0, cells)}; a plan's robot stays at its end."""
+    end = max(t0 + len(cells) for t0, cells in plans.values()) + 4
+    plans = {a: (t0, cells + [cells[-1]] * (end - t0 - len(cells))) for a, (t0, cells) in plans.items()}
+    at = {}
+    for agent, (t0, cells) in plans.items():
+        for k, c in enumerate(cells):
+            at.setdefault((c, t0 + k), []).append(agent)
+    vertex = [k for k, v in at.items() if len(v) > 1]
+    moves = {(a, t0 + k): (cells[k], cells[k + 1]) for a, (t0, cells) in plans.items() for k in range(len(cells) - 1)}
+    swaps = [(a, b, t) for (a, t), (u, v) in moves.items() for (b, s), (p, q) in moves.items()
+             if a < b and s == t and u == q and v == p and u != v]
+    return vertex, swaps
+
+
+def test_a_plan_waits_for_a_reserved_cell_instead_of_colliding():
+    r = router(CORRIDOR)
+    a = r.plan((2, 1), (6, 1), agent="a", tick=0)
+    assert a == [(2, 1), (3, 1), (4, 1), (5, 1), (6, 1)]
+    b = r.plan((3, 1), (7, 1), agent="b", tick=0)  # b is ahead of a on the same line
+    assert conflicts({"a": (0, a), "b": (0, b)}) == ([], [])
+
+
+def test_sequential_plans_never_conflict():
+    room = "#" * 12 + "\n" + ("#P" + "." * 9 + "#\n") + ("#" + "." * 10 + "#\n") * 8 + "#" * 12 + "\n"
+    r = router(room)
+    rng = np.random.default_rng(4)
+    free = [c for c in r.layout.free_cells]
+    picks = rng.choice(len(free), 24, replace=False)
+    starts, goals = [free[i] for i in picks[:12]], [free[i] for i in picks[12:]]
+    for k, s in enumerate(starts):
+        r.hold(f"r{k}", s, 0)
+    plans = {}
+    for k, (s, g) in enumerate(zip(starts, goals)):
+        plans[f"r{k}"] = (0, r.plan(s, g, agent=f"r{k}", tick=0))
+    assert conflicts(plans) == ([], [])
+    assert sum(cells[-1] == goals[k] for k, (_, cells) in enumerate(plans.values())) >= 8  # most get there
+
+
+def test_a_resting_robot_is_never_planned_through():
+    r = router(BAY)
+    r.hold("parked", (4, 1), 0)
+    plan = r.plan((2, 1), (7, 1), agent="a", tick=0)
+    assert (4, 1) not in plan
+    assert plan[-1] != (7, 1)  # the only way is through the parked robot: it stops short
+
+
+def test_release_frees_every_reservation():
+    r = router(CORRIDOR)
+    r.plan((2, 1), (6, 1), agent="a", tick=0)
+    r.release("a")
+    assert not r.vertex and not r.edge and not r.rest and not r.last_use
+
+
+def test_tick_of_rounds_up_to_the_next_step():
+    assert tick_of(3.0, 1.0) == 3 and tick_of(3.2, 1.0) == 4 and tick_of(1.0, 0.5) == 2
+
+
+def test_astar_reserve_beats_astar_when_tight():
+    """Common random numbers: each seed's orders are the same for both policies."""
+    sets = ["duration_s=900", "warmup_s=120", "robots.count=8", "humans.count=0",
+            "orders.mode=backlog", "orders.backlog.open_orders=24"]
+    thr, wait = {}, {}
+    for routing in ("astar", "astar-reserve"):
+        for seed in (0, 1, 2):
+            k = simulate(load_scenario("scenarios/demo.yaml", sets + [f"seed={seed}", f"policies.routing={routing}"])).kpis
+            thr.setdefault(routing, []).append(k["throughput_per_hour"])
+            wait.setdefault(routing, []).append(k["wait_s"])
+    gain = np.array(thr["astar-reserve"]) - np.array(thr["astar"])
+    saved = np.array(wait["astar"]) - np.array(wait["astar-reserve"])
+    assert (gain > 0).all() and gain.mean() > 0.1 * np.mean(thr["astar"])
+    assert (saved > 0).all() and np.mean(wait["astar-reserve"]) < 0.5 * np.mean(wait["astar"])
