@@ -4,8 +4,10 @@ The heuristic is the goal's BFS distance map (computed once per goal and
 kept). With no cells to avoid that heuristic is exact, and A* then expands
 only cells of a shortest path: we return that path directly by descending the
 map, which is what A* would find. With cells to avoid (a robot re-planning
-around a blocker) networkx ``astar_path`` runs on the grid graph with those
-cells cut out, still guided by the same admissible heuristic.
+around a blocker), a first step beside the blocked line whose own tree path
+avoids them is taken when it is provably optimal; otherwise networkx
+``astar_path`` runs on the grid graph with those cells cut out, still guided
+by the same admissible heuristic.
 """
 from __future__ import annotations
 
@@ -49,6 +51,9 @@ class AStarRouter:
         dmap = self.distances.to(goal)
         if dmap[start[1], start[0]] < 0 or goal in avoid:
             return None
+        detour = self._first_step_detour(start, goal, avoid, dmap)
+        if detour is not None:
+            return detour
 
         def weight(u, v, _):
             return None if v in avoid else 1
@@ -60,3 +65,23 @@ class AStarRouter:
             return nx.astar_path(self.graph, start, goal, heuristic=heuristic, weight=weight)
         except nx.NetworkXNoPath:
             return None
+
+    def _first_step_detour(self, start, goal, avoid, dmap) -> list[Cell] | None:
+        """A shortest path avoiding *avoid*, if one starts with a step off the blocked line.
+
+        Every path avoiding *avoid* is at least 1 + d(n) long for its first
+        cell n (d = unconstrained distance). So if the nearest allowed first
+        step n has a shortest path (up its BFS tree) that avoids *avoid*, that
+        path is optimal; otherwise this returns None and A* searches.
+        """
+        firsts = [n for n in self.layout.neighbours(start) if n not in avoid and dmap[n[1], n[0]] >= 0]
+        if not firsts:
+            return None
+        best = min(int(dmap[n[1], n[0]]) for n in firsts)
+        for n in sorted(firsts, key=lambda c: (int(dmap[c[1], c[0]]), c[1], c[0])):
+            if int(dmap[n[1], n[0]]) > best:
+                break
+            rest = self.distances.path(n, goal)
+            if not avoid.intersection(rest):
+                return [start] + rest
+        return None
