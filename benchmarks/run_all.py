@@ -7,7 +7,9 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import astar_speed  # noqa: E402
+import lifelong  # noqa: E402
 import pogema_speed  # noqa: E402
+import reserve_vs_astar  # noqa: E402
 import sim_speed  # noqa: E402
 
 
@@ -19,6 +21,10 @@ def main(argv: list[str] | None = None) -> None:
     sim_speed.main(quick)
     print("== simulation vs pogema: medium map, 100 agents ==", flush=True)
     pogema_speed.main(quick)
+    print("== routing on a tight floor: astar-reserve vs astar, common random numbers ==", flush=True)
+    reserve_vs_astar.main(quick)
+    print("== lifelong MAPF: wfi_warehouse vs published POGEMA results ==", flush=True)
+    lifelong.main(quick)
 
 
 if __name__ == "__main__":

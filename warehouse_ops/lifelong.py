@@ -43,6 +43,10 @@ def read_cells(path: Path, layout: Layout) -> dict[str, list[Cell]]:
     for kind, found in cells.items():
         if not found:
             raise InputError(f"{path}: no {kind} cells")
+    if len(set(cells["start"])) < len(cells["start"]):
+        raise InputError(f"{path}: a start cell is listed twice")
+    if len(set(cells["goal"])) < 2:
+        raise InputError(f"{path}: lifelong mode needs at least two distinct goal cells")
     return cells
 
 
@@ -59,8 +63,9 @@ def lifelong_cells(scenario, layout: Layout, default_starts) -> dict[str, list[C
     if cfg.cells:
         return read_cells(scenario.path(cfg.cells), layout)
     goals = rack_faces(layout)
-    if not goals:
-        raise InputError(f"{layout.source}: lifelong mode needs goal cells: racks, or orders.lifelong.cells")
+    if len(goals) < 2:
+        raise InputError(f"{layout.source}: lifelong mode needs at least two goal cells: racks, "
+                         f"or orders.lifelong.cells")
     return {"start": list(default_starts()), "goal": goals}
 
 
@@ -68,9 +73,9 @@ def chase_goals(robot, goals: list[Cell]):
     """Process: drive to random goals forever, logging each one reached."""
     w = robot.world
     while True:
-        goal = goals[int(robot.rng.integers(len(goals)))]
-        if goal == robot.cell:
-            continue
+        goal = robot.cell
+        while goal == robot.cell:  # ends: there are at least two distinct goals
+            goal = goals[int(robot.rng.integers(len(goals)))]
         yield from robot.travel(goal)
         x, y = robot.cell
         w.log.add(w.env.now, "goal_reached", robot.name, x, y)

@@ -61,7 +61,7 @@ def run_until(env, until: float, max_events: int | None = None) -> None:
         env.run(until=until)
         return
     for _ in range(max_events):
-        if env.peek() > until:
+        if env.peek() >= until:  # as env.run(until): events at *until* are not processed
             return
         env.step()
     raise RuntimeError(f"more than {max_events} events before t={until}: the run hangs")
