@@ -69,8 +69,8 @@ class EventLog:
         """Turn the buffered rows into one Arrow row group."""
         if not self._rows:
             return
-        columns = dict(zip(COLUMNS, map(list, zip(*self._rows))))
-        table = pa.Table.from_pydict(columns, schema=SCHEMA)
+        table = pa.Table.from_arrays([_column(v, f.type) for v, f in zip(zip(*self._rows), SCHEMA)],
+                                     schema=SCHEMA)
         self.rows += len(self._rows)
         self._rows = []
         if self._writer is not None:
@@ -94,6 +94,13 @@ class EventLog:
         if self.path is not None:
             return pq.read_table(self.path)
         return pa.concat_tables(self._tables) if self._tables else SCHEMA.empty_table()
+
+
+def _column(values, kind: pa.DataType) -> pa.Array:
+    """One column of buffered rows; dictionary columns are encoded in Arrow (much faster than per value)."""
+    if pa.types.is_dictionary(kind):
+        return pa.array(values, type=pa.string()).dictionary_encode().cast(kind)
+    return pa.array(values, type=kind)
 
 
 def to_frame(table: pa.Table):

@@ -57,6 +57,23 @@ class Traffic:
         self.log.add(self.env.now, "spawn", agent, cell[0], cell[1])
         self._watch(agent)
 
+    def step(self, agent: str, cell: Cell) -> bool:
+        """Move a robot into the adjacent *cell* at once if it is free and needs no safety stop.
+
+        The fast path of :meth:`enter` (no generator, no kernel event); False
+        means: call :meth:`enter`.
+        """
+        if cell in self.holder or (self.safety_stop and cell in self._field):
+            return False
+        self.holder[cell] = agent
+        old = self.position[agent]
+        self._release(old)
+        self.position[agent] = cell
+        self.log.move(self.env.now, agent, cell[0], cell[1])
+        if self.humans and (cell in self._field or self._near[agent]):
+            self._watch(agent)
+        return True
+
     def enter(self, agent: str, cell: Cell, patience: float, until: simpy.Event | None = None):
         """Process: move *agent* into the adjacent *cell*; returns True if it moved.
 

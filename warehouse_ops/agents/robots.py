@@ -122,7 +122,7 @@ class Robot:
                 path, i = plan(self.cell, goal), 1
                 continue
             nxt = path[i]
-            moved = yield from traffic.enter(self.name, nxt, patience, until)
+            moved = traffic.step(self.name, nxt) or (yield from traffic.enter(self.name, nxt, patience, until))
             if moved:
                 i += 1
                 self.left_cell()
