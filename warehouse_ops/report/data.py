@@ -37,6 +37,7 @@ KPI_INFO: dict[str, tuple[str, str]] = {
     "sim_time_s": ("s", "Simulated time at the end of the run"),
     "wall_time_s": ("s", "Real time the run took"),
     "events": ("rows", "Rows in the event log"),
+    "goals_reached": ("goals", "Lifelong mode: goals robots reached (goals per step = this / steps)"),
 }
 
 NICE_BINS_S = (1, 2, 5, 10, 15, 20, 30, 60, 120, 300, 600, 900, 1800, 3600, 7200, 14400, 21600, 43200, 86400)
