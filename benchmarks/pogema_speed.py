@@ -120,26 +120,31 @@ def main(argv: list[str] | None = None) -> dict:
                     pair[who] = run_pogema(python, map_path, steps, args.seed + r)
             ours_runs.append(pair["ours"])
             pogema_runs.append(pair["pogema"])
-            ratios.append(pair["ours"]["moves_per_s"] / pair["pogema"]["moves_per_s"])
+            # like for like: our kernel run alone against pogema's env.step alone
+            ratios.append(pair["ours"]["run_moves_per_s"] / pair["pogema"]["moves_per_s"])
 
     med = statistics.median
-    ours_mps = med(r["moves_per_s"] for r in ours_runs)
+    ours_mps = med(r["run_moves_per_s"] for r in ours_runs)
+    ratio_whole = med(o["moves_per_s"] / p["moves_per_s"] for o, p in zip(ours_runs, pogema_runs))
     pog_mps = med(r["moves_per_s"] for r in pogema_runs)
     pog_sps = med(r["steps_per_s"] for r in pogema_runs)
     ratio = med(ratios)
-    ratio_steps = med(o["moves_per_s"] / p["steps_per_s"] for o, p in zip(ours_runs, pogema_runs))
+    ratio_steps = med(o["run_moves_per_s"] / p["steps_per_s"] for o, p in zip(ours_runs, pogema_runs))
     moved = med(p["moves"] / p["agent_steps"] for p in pogema_runs)
     version = pogema_runs[0]["pogema_version"]
 
     verdict = "" if ratio >= TARGET else " -- BELOW TARGET"
     print_figure(f"simulation vs pogema, medium map {AGENTS} agents", f"ratio {ratio:.2f}", "",
-                 f"ours {fmt(ours_mps)} robot moves/s, pogema {fmt(pog_mps)} moves/s = "
-                 f"{fmt(pog_sps)} agent steps/s; target >= {TARGET:.1f}{verdict}")
+                 f"ours {fmt(ours_mps)} robot moves/s in the kernel run, pogema {fmt(pog_mps)} moves/s = "
+                 f"{fmt(pog_sps)} agent steps/s in env.step; target >= {TARGET:.1f}{verdict}")
+    print_figure("simulation vs pogema, whole simulate() (set-up, log, KPIs) against env.step",
+                 f"ratio {ratio_whole:.2f}", "")
     spread = f"; per-round ratios to moves {', '.join(f'{x:.2f}' for x in ratios)}" if len(ratios) > 1 else ""
     print_figure("simulation vs pogema, ratio to pogema agent steps/s", f"{ratio_steps:.2f}", "",
                  f"pogema {version} counts waits and blocked moves as steps; "
                  f"{moved:.0%} of its agent steps moved{spread}")
-    return {"ratio": ratio, "ratio_to_agent_steps": ratio_steps, "ratios": ratios,
+    return {"ratio": ratio, "ratio_whole_simulate": ratio_whole, "ratio_to_agent_steps": ratio_steps,
+            "ratios": ratios,
             "ours_moves_per_s": ours_mps, "pogema_moves_per_s": pog_mps,
             "pogema_steps_per_s": pog_sps, "pogema_moved_fraction": moved,
             "target_ratio": TARGET, "meets_target": ratio >= TARGET,

@@ -36,6 +36,7 @@ def moves_per_second(duration_s: float, robots: int = 100) -> dict:
         wall = time.perf_counter() - t0
     moves = result.kpis["travel_cells"]
     return {"robot_moves": moves, "wall_s": wall, "moves_per_s": moves / wall,
+            "run_s": result.run_s, "run_moves_per_s": moves / result.run_s,
             "events": result.kpis["events"], "events_per_s": result.kpis["events"] / wall,
             "sim_s_per_wall_s": duration_s / wall}
 
@@ -64,8 +65,11 @@ def main(argv: list[str] | None = None) -> dict:
     speed = moves_per_second(duration)
     print_figure("simulation speed, medium.yaml 100 robots", speed["moves_per_s"], "robot moves/s",
                  f"{speed['robot_moves']:,} moves, {duration / 3600:g} simulated h in "
-                 f"{speed['wall_s']:.1f} s wall; {speed['events_per_s']:,.0f} log events/s; "
-                 f"{speed['sim_s_per_wall_s']:,.0f}x real time")
+                 f"{speed['wall_s']:.1f} s wall (set-up, run, log and KPIs); {speed['events_per_s']:,.0f} "
+                 f"log events/s; {speed['sim_s_per_wall_s']:,.0f}x real time")
+    print_figure("simulation speed, kernel run alone", speed["run_moves_per_s"], "robot moves/s",
+                 f"{speed['run_s']:.1f} s of the {speed['wall_s']:.1f} s: without building the world "
+                 f"and computing KPIs, as pogema's figure is env.step alone")
     out = {"speed": speed}
     if not args.quick:
         mem = full_run_peak_mb()

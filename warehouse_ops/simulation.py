@@ -38,6 +38,7 @@ class RunResult:
     wall_time_s: float
     events_path: Path | None
     log: EventLog
+    run_s: float = 0.0  # wall seconds of the kernel run alone (no set-up, no KPIs)
 
     def events(self):
         """The event log as a DataFrame."""
@@ -88,7 +89,9 @@ def simulate(scenario: Scenario, events_path: str | Path | None = None,
         progress = sys.stderr.isatty()
     if progress:
         world.env.process(_progress(world, scenario.duration_s))
+    kernel_started = time.perf_counter()
     run_until(world.env, scenario.duration_s, max_events)
+    run_s = time.perf_counter() - kernel_started
     log.add(scenario.duration_s, "end")
     wall = time.perf_counter() - started
     log.metadata["wall_time_s"] = repr(wall)
@@ -96,7 +99,7 @@ def simulate(scenario: Scenario, events_path: str | Path | None = None,
     log.close()
     frame = read_events(events_path) if events_path else to_frame(log.table())
     kpis = compute_kpis(frame, scenario.warmup_s, wall)
-    return RunResult(layout, world, kpis, wall, Path(events_path) if events_path else None, log)
+    return RunResult(layout, world, kpis, wall, Path(events_path) if events_path else None, log, run_s)
 
 
 def kpis_from_log(path: str | Path, warmup_s: float = 0.0) -> dict:

@@ -42,6 +42,8 @@ class Traffic:
         self._parted: dict[tuple[str, str], float] = {}  # (robot, human) -> when they last came apart
         self._waits: dict[str, Cell] = {}
         self._field: dict[Cell, int] = {}  # cells within the protective distance of a human: how many
+        r = protective_distance
+        self._window = [(dx, dy) for dy in range(-r, r + 1) for dx in range(-r, r + 1)] if r > 0 else []
         self._parked: dict[str, simpy.Event] = {}
 
     def place(self, agent: str, cell: Cell, human: bool = False) -> None:
@@ -58,21 +60,29 @@ class Traffic:
         self._watch(agent)
 
     def step(self, agent: str, cell: Cell) -> bool:
-        """Move a robot into the adjacent *cell* at once if it is free and needs no safety stop.
+        """Move *agent* into the adjacent *cell* at once if it is free (and a robot needs no safety stop).
 
         The fast path of :meth:`enter` (no generator, no kernel event); False
         means: call :meth:`enter`.
         """
-        if cell in self.holder or (self.safety_stop and cell in self._field):
+        if cell in self.holder or (self.safety_stop and cell in self._field and agent not in self.humans):
             return False
         self.holder[cell] = agent
+        self._move(agent, cell)
+        return True
+
+    def _move(self, agent: str, cell: Cell) -> None:
+        """*agent*, now holding *cell*, leaves its old cell: log the move, watch for near misses."""
         old = self.position[agent]
         self._release(old)
         self.position[agent] = cell
         self.log.move(self.env.now, agent, cell[0], cell[1])
-        if self.humans and (cell in self._field or self._near[agent]):
+        if agent in self.humans:
+            self._mark(old, -1)
+            self._mark(cell, 1)
             self._watch(agent)
-        return True
+        elif self.humans and (cell in self._field or self._near[agent]):
+            self._watch(agent)
 
     def enter(self, agent: str, cell: Cell, patience: float, until: simpy.Event | None = None):
         """Process: move *agent* into the adjacent *cell*; returns True if it moved.
@@ -107,14 +117,7 @@ class Traffic:
                 return False
         else:
             self.holder[cell] = agent
-        old = self.position[agent]
-        self._release(old)
-        self.position[agent] = cell
-        if agent in self.humans:
-            self._mark(old, -1)
-            self._mark(cell, 1)
-        self.log.move(self.env.now, agent, cell[0], cell[1])
-        self._watch(agent)
+        self._move(agent, cell)
         return True
 
     def _stop_for_humans(self, agent: str, cell: Cell, patience: float, until: simpy.Event | None):
@@ -182,17 +185,14 @@ class Traffic:
 
     def _mark(self, cell: Cell, delta: int) -> None:
         """Add *delta* to the human count of every cell within the protective distance of *cell*."""
-        if self.radius <= 0:
-            return
-        x, y, r, field = cell[0], cell[1], self.radius, self._field
-        for dy in range(-r, r + 1):
-            for dx in range(-r, r + 1):
-                k = (x + dx, y + dy)
-                v = field.get(k, 0) + delta
-                if v:
-                    field[k] = v
-                else:
-                    del field[k]
+        x, y, field = cell[0], cell[1], self._field
+        for dx, dy in self._window:
+            k = (x + dx, y + dy)
+            v = field.get(k, 0) + delta
+            if v:
+                field[k] = v
+            else:
+                del field[k]
 
     def _watch(self, agent: str) -> None:
         """Log a near miss for each robot-human pair that came within the protective distance.

@@ -124,7 +124,7 @@ class Human:
             goal = self.waypoints[int(self.rng.integers(len(self.waypoints)))]
             path = self.area.distances.path(w.traffic.position[self.name], goal) or []
             for nxt in path[1:]:
-                moved = yield from w.traffic.enter(self.name, nxt, cfg.patience_s)
+                moved = w.traffic.step(self.name, nxt) or (yield from w.traffic.enter(self.name, nxt, cfg.patience_s))
                 if not moved:
                     break
                 yield w.env.timeout(step_s)
@@ -160,7 +160,7 @@ class Human:
                 yield w.env.timeout(step_s)
             else:
                 for nxt in path[1:]:
-                    moved = yield from w.traffic.enter(self.name, nxt, patience)
+                    moved = w.traffic.step(self.name, nxt) or (yield from w.traffic.enter(self.name, nxt, patience))
                     if not moved:
                         break
                     yield w.env.timeout(step_s)
