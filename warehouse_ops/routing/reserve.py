@@ -132,9 +132,11 @@ class ReservationRouter:
             if cell == goal and self._restable(agent, cell, t):
                 return self._unwind(parent, (cell, t))
             if t == horizon:
-                key = (d, t)
-                if key < best_key and self._restable(agent, cell, t):
-                    best_end, best_key = (cell, t), key
+                # f = window + d here and f never falls along a path (consistent heuristic):
+                # the first restable state popped at the horizon is the one nearest the goal
+                if (d, t) < best_key and self._restable(agent, cell, t):
+                    best_end = (cell, t)
+                    break
                 continue
             for dx, dy in WAIT_AND_MOVES:
                 nxt = (cell[0] + dx, cell[1] + dy)
