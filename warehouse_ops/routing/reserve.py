@@ -46,7 +46,7 @@ class ReservationRouter:
     timed = True
 
     def __init__(self, layout: Layout, distances: DistanceMaps, policy_dir: str | None = None,
-                 window: int = 16, predict: int = 16, max_nodes: int = 2000):
+                 window: int = 32, predict: int = 32, max_nodes: int = 2000):
         self.layout = layout
         self.fallback = AStarRouter(layout, distances)
         self.distances = distances
