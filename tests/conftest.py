@@ -130,3 +130,17 @@ def tiny_scenario(tmp_path) -> Path:
 def tiny_text():
     """The text of the tiny scenario (to write variants of it)."""
     return tiny_scenario_text
+
+
+@pytest.fixture
+def env():
+    """A fresh SimPy environment."""
+    import simpy
+    return simpy.Environment()
+
+
+@pytest.fixture
+def log():
+    """An in-memory event log."""
+    from warehouse_ops.eventlog import EventLog
+    return EventLog()

@@ -6,7 +6,6 @@ from itertools import groupby
 
 import pandas as pd
 import pytest
-import simpy
 
 from warehouse_ops.eventlog import EventLog, to_frame
 from warehouse_ops.invariants import check_log
@@ -17,16 +16,6 @@ from warehouse_ops.traffic import Traffic
 from conftest import TINY_LAYOUT
 from helpers import inline_scenario
 from test_traffic import after, rows
-
-
-@pytest.fixture
-def env():
-    return simpy.Environment()
-
-
-@pytest.fixture
-def log():
-    return EventLog()
 
 
 def stopping(env, log, radius=1):

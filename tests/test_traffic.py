@@ -10,20 +10,8 @@ import subprocess
 import sys
 
 import pytest
-import simpy
 
-from warehouse_ops.eventlog import EventLog
 from warehouse_ops.traffic import Traffic
-
-
-@pytest.fixture
-def env():
-    return simpy.Environment()
-
-
-@pytest.fixture
-def log():
-    return EventLog()
 
 
 @pytest.fixture
