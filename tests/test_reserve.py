@@ -2,12 +2,16 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from warehouse_ops.distances import DistanceMaps
+from warehouse_ops.errors import InputError
+from warehouse_ops.eventlog import EventLog
 from warehouse_ops.layout import parse_layout_text
 from warehouse_ops.routing.reserve import ReservationRouter, tick_of
 from warehouse_ops.scenario import load_scenario
-from warehouse_ops.simulation import simulate
+from warehouse_ops.simulation import build_layout, simulate
+from warehouse_ops.world import World
 
 CORRIDOR = "#########\n#P......#\n#########\n"
 BAY = "#########\n#P......#\n###.#####\n#########\n"
@@ -90,3 +94,12 @@ def test_astar_reserve_beats_astar_when_tight():
     saved = np.array(wait["astar"]) - np.array(wait["astar-reserve"])
     assert (gain > 0).all() and gain.mean() > 0.1 * np.mean(thr["astar"])
     assert (saved > 0).all() and np.mean(wait["astar-reserve"]) < 0.5 * np.mean(wait["astar"])
+
+
+def test_reserve_settings_come_from_the_scenario():
+    sc = load_scenario("scenarios/demo.yaml", ["policies.routing=astar-reserve", "policies.reserve.window=8",
+                                               "policies.reserve.predict=3"])
+    world = World(sc, build_layout(sc), EventLog())
+    assert (world.router.window, world.router.predict, world.router.max_nodes) == (8, 3, 2000)
+    with pytest.raises(InputError, match="policies.reserve.window"):
+        load_scenario("scenarios/demo.yaml", ["policies.reserve.window=0"])

@@ -246,10 +246,18 @@ ROUTING = ("astar", "astar-reserve", "dqn", "qtables")
 SLOTTING = ("emptiest", "closest-open", "random", "abc", "maxspace-q")
 
 
+class ReserveConfig(Strict):
+    """Settings of the ``astar-reserve`` router."""
+    window: int = Field(32, ge=1, description="planning window in robot steps (ticks)")
+    predict: int = Field(32, ge=0, description="ticks a human's current cell counts as taken (predicted occupancy)")
+    max_nodes: int = Field(2000, ge=1, description="search states expanded per plan at most")
+
+
 class PolicyConfig(Strict):
     """The decision policies, by name."""
     routing: str = Field("astar", description="routing policy: " + ", ".join(ROUTING))
     slotting: str = Field("emptiest", description="slotting policy: " + ", ".join(SLOTTING))
+    reserve: ReserveConfig = Field(default_factory=ReserveConfig, description="astar-reserve settings")
 
 
 class Scenario(Strict):

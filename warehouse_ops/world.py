@@ -44,7 +44,9 @@ class World:
         self.rng = spawn_streams(scenario.seed)
         self.distances = DistanceMaps(layout.free)
         policy_dirs = policy_dirs or {}
-        self.router = make_router(scenario.policies.routing, layout, self.distances, policy_dirs.get("routing"))
+        policies = scenario.policies
+        settings = policies.reserve.model_dump() if policies.routing == "astar-reserve" else {}
+        self.router = make_router(policies.routing, layout, self.distances, policy_dirs.get("routing"), **settings)
         self.storage = Storage(layout)
         self.catalogue = SkuCatalogue(scenario.storage)
         context = SlotContext(self.storage, self.distances,

@@ -26,6 +26,7 @@ def load_routers() -> Registry:
     return ROUTERS
 
 
-def make_router(name: str, layout: Layout, distances: DistanceMaps, policy_dir: str | None = None) -> Router:
-    """The router called *name*; unknown names are input errors."""
-    return load_routers().get(name)(layout, distances, policy_dir=policy_dir)
+def make_router(name: str, layout: Layout, distances: DistanceMaps, policy_dir: str | None = None,
+                **settings) -> Router:
+    """The router called *name*, built with its *settings*; unknown names are input errors."""
+    return load_routers().get(name)(layout, distances, policy_dir=policy_dir, **settings)
