@@ -2,6 +2,7 @@
 import re
 
 import numpy as np
+import pandas as pd
 import plotly.graph_objects as go
 import pytest
 from plotly.offline import get_plotlyjs
@@ -205,3 +206,15 @@ def test_busy_rows_give_the_same_busy_seconds(events):
     from warehouse_ops.report.data import busy_rows
     for df in (events, events[events["event"] != "end"]):
         assert robot_busy_s(busy_rows(df)).equals(robot_busy_s(df))
+
+
+def test_near_miss_separations_and_their_figure(events):
+    log = EventLog(path=None)
+    for t, sep in ((5.0, 1.0), (35.0, 0.0), (60.0, 1.0)):
+        log.add(t, "near_miss", agent="robot-0", x=0, y=0, other="human-0", value=sep)
+    near = pd.concat([events, to_frame(log.table())], ignore_index=True).sort_values("t", kind="stable")
+    data = run_report_data(near, compute_kpis(near), FREE, META, warmup_s=10.0)
+    assert sorted(data.separations.tolist()) == [0.0, 1.0]  # the one at t=5 is in the warm-up
+    fig = figures.separation_figure(data)
+    assert fig.data[0].type == "bar" and list(fig.data[0].y) == [1, 1]
+    assert run_report_data(events, compute_kpis(events), FREE, META).separations.empty

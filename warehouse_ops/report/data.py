@@ -61,6 +61,8 @@ class RunReportData:
     """HxW seconds humans held each cell within the window"""
     free: np.ndarray
     """HxW bool, True = passable"""
+    separations: pd.Series = field(default_factory=lambda: pd.Series(dtype=float))
+    """robot-human separation (Chebyshev cells) at the start of each near miss in the window"""
     meta: dict = field(default_factory=dict)
     """scenario, seed, routing, slotting, version, sim_time_s, wall_time_s, ... """
     warmup_s: float = 0.0
@@ -175,6 +177,12 @@ def report_meta(meta: dict, kpis: dict, end_s: float, warmup_s: float) -> dict:
     return out
 
 
+def near_miss_separations(events: pd.DataFrame, warmup_s: float = 0.0) -> pd.Series:
+    """The separation (``value``) of every near miss after the warm-up."""
+    rows = events[(events["event"] == "near_miss") & (events["t"] >= warmup_s)]
+    return rows["value"].astype(float).reset_index(drop=True)
+
+
 def run_report_data(events: pd.DataFrame, kpis: dict, free: np.ndarray, meta: dict,
                     warmup_s: float = 0.0, bin_s: float | None = None) -> RunReportData:
     """Build the run report's data from the events DataFrame, its KPIs, the grid and metadata."""
@@ -191,6 +199,7 @@ def run_report_data(events: pd.DataFrame, kpis: dict, free: np.ndarray, meta: di
         robot_hold=cell_hold(events, "robot-", free.shape, warmup_s, end),
         human_hold=cell_hold(events, "human-", free.shape, warmup_s, end),
         free=free,
+        separations=near_miss_separations(events, warmup_s),
         meta=report_meta(meta, kpis, end, warmup_s),
         warmup_s=float(warmup_s),
         end_s=end,

@@ -53,6 +53,16 @@ def cycle_time_figure(data: RunReportData) -> go.Figure:
     return _layout(fig, barmode="overlay", xaxis_title="cycle time [s]", yaxis_title="orders")
 
 
+def separation_figure(data: RunReportData) -> go.Figure:
+    """Near misses by robot-human separation (cells) at their start."""
+    counts = data.separations.value_counts().sort_index()
+    x = counts.index.to_numpy(float)
+    fig = go.Figure(go.Bar(x=x, y=counts.to_numpy(int), name="near misses", width=0.6,
+                           marker_color="#d62728"))
+    return _layout(fig, height=300, xaxis_title="separation [cells, Chebyshev]", yaxis_title="near misses",
+                   xaxis=dict(dtick=1, range=[-0.5, float(x.max()) + 0.5]))
+
+
 def utilisation_figure(data: RunReportData) -> go.Figure:
     """Busy share per robot as bars, with the fleet mean as a dashed line."""
     u = data.utilisation

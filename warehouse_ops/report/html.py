@@ -90,6 +90,8 @@ def run_figures(data) -> dict[str, Markup]:
     }
     if float(np.sum(data.human_hold)) > 0:
         out["human_occupancy"] = figure_html(figures.occupancy_figure(data, who="humans"))
+    if len(data.separations):
+        out["separation"] = figure_html(figures.separation_figure(data))
     return out
 
 
