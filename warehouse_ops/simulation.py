@@ -6,6 +6,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import pandas as pd
+
 from .errors import InputError
 from .eventlog import EventLog, read_events, read_metadata, to_frame
 from .kpis import compute_kpis
@@ -37,12 +39,12 @@ class RunResult:
     kpis: dict
     wall_time_s: float
     events_path: Path | None
-    log: EventLog
+    frame: pd.DataFrame
     run_s: float = 0.0  # wall seconds of the kernel run alone (no set-up, no KPIs)
 
-    def events(self):
-        """The event log as a DataFrame."""
-        return read_events(self.events_path) if self.events_path else to_frame(self.log.table())
+    def events(self) -> pd.DataFrame:
+        """The event log as a DataFrame (read once, when the run ended)."""
+        return self.frame
 
 
 def _progress(world: World, duration: float):
@@ -99,7 +101,7 @@ def simulate(scenario: Scenario, events_path: str | Path | None = None,
     log.close()
     frame = read_events(events_path) if events_path else to_frame(log.table())
     kpis = compute_kpis(frame, scenario.warmup_s, wall)
-    return RunResult(layout, world, kpis, wall, Path(events_path) if events_path else None, log, run_s)
+    return RunResult(layout, world, kpis, wall, Path(events_path) if events_path else None, frame, run_s)
 
 
 def kpis_from_log(path: str | Path, warmup_s: float = 0.0) -> dict:

@@ -12,7 +12,7 @@ from .errors import InputError
 from .eventlog import EventLog
 from .layout import Cell, Layout
 from .lifelong import chase_goals, choose_starts, lifelong_cells
-from .orders import Order, OrderSource, SkuCatalogue
+from .orders import STREAMS as ORDER_STREAMS, Order, OrderSource, SkuCatalogue
 from .placement import home_cells, queue_cells
 from .routing import make_router
 from .scenario import Scenario
@@ -21,8 +21,7 @@ from .storage import Storage
 from .tasks import Task
 from .traffic import Traffic
 
-STREAMS = ("outbound_arrivals", "outbound_lines", "inbound_arrivals", "inbound_lines",
-           "initial_stock", "robots", "humans", "slotting", "service", "placement")
+STREAMS = ORDER_STREAMS + ("initial_stock", "robots", "humans", "slotting", "service", "placement")
 MAX_WAYPOINTS = 256
 
 
@@ -80,7 +79,7 @@ class World:
         self.orders: dict[str, Order] = {}
         self._station_load = {s.id: 0 for s in layout.stations}
         self.source = OrderSource(self.env, scenario.orders, self.catalogue,
-                                  {k: self.rng[k] for k in STREAMS[:4]}, self.submit_order,
+                                  {k: self.rng[k] for k in ORDER_STREAMS}, self.submit_order,
                                   base_dir=scenario.base_dir, horizon_s=scenario.duration_s)
 
     def start(self) -> None:

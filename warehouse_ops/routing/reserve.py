@@ -121,9 +121,10 @@ class ReservationRouter:
         w, h = self.layout.width, self.layout.height
         free = self.layout.free
         horizon = t0 + self.window
-        best_end, best_key = (start, t0), (int(dmap[start[1], start[0]]), 0)
+        start_d = int(dmap[start[1], start[0]])
+        best_end = (start, t0)
         parent = {(start, t0): None}
-        heap = [(int(dmap[start[1], start[0]]), 0, start, t0)]
+        heap = [(start_d, 0, start, t0)]
         nodes = 0
         while heap and nodes < self.max_nodes:
             f, neg_g, cell, t = heapq.heappop(heap)
@@ -134,7 +135,7 @@ class ReservationRouter:
             if t == horizon:
                 # f = window + d here and f never falls along a path (consistent heuristic):
                 # the first restable state popped at the horizon is the one nearest the goal
-                if (d, t) < best_key and self._restable(agent, cell, t):
+                if d < start_d and self._restable(agent, cell, t):
                     best_end = (cell, t)
                     break
                 continue
