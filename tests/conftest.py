@@ -59,26 +59,22 @@ def data_dir() -> Path:
     return DATA_DIR
 
 
+def _shared_file(path: Path) -> Path:
+    if not path.is_file():
+        pytest.skip(f"{path} not found")
+    return path
+
+
 @pytest.fixture(scope="session")
 def map_path(data_dir):
     """name -> path of a MovingAI map (skips if that one file is missing)."""
-    def get(name: str) -> Path:
-        p = data_dir / "maps" / f"{name}.map"
-        if not p.is_file():
-            pytest.skip(f"{p} not found")
-        return p
-    return get
+    return lambda name: _shared_file(data_dir / "maps" / f"{name}.map")
 
 
 @pytest.fixture(scope="session")
 def scen_path(data_dir):
     """map name -> path of its ``-random-1`` .scen file (skips if missing)."""
-    def get(name: str) -> Path:
-        p = data_dir / "scen" / f"{name}-random-1.scen"
-        if not p.is_file():
-            pytest.skip(f"{p} not found")
-        return p
-    return get
+    return lambda name: _shared_file(data_dir / "scen" / f"{name}-random-1.scen")
 
 
 def read_free_independently(path: Path) -> np.ndarray:

@@ -26,7 +26,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, read_input
 
 Cell = tuple[int, int]  # (x, y): x = column, y = row, (0, 0) top-left
 
@@ -243,12 +243,7 @@ def read_grid(path) -> Layout:
 def _read_map(path):
     """(path, text) of a map file; an unreadable file is an input error."""
     from pathlib import Path
-    path = Path(path)
-    try:
-        return path, path.read_text()
-    except (OSError, UnicodeDecodeError) as err:
-        reason = getattr(err, "strerror", None) or "not a text file"
-        raise InputError(f"{path}: cannot read the map: {reason}") from None
+    return Path(path), read_input(path, "the map")
 
 
 def _is_movingai(text: str) -> bool:

@@ -15,16 +15,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, read_input
 from .layout import NEIGHBOURS, Cell, Layout
 
 
 def read_cells(path: Path, layout: Layout) -> dict[str, list[Cell]]:
     """Start and goal cells of a ``kind,x,y`` CSV, each checked to be a free cell."""
-    try:
-        rows = list(csv.reader(path.read_text().splitlines()))
-    except OSError as err:
-        raise InputError(f"{path}: cannot read: {err.strerror}") from None
+    rows = list(csv.reader(read_input(path).splitlines()))
     if not rows or [c.strip() for c in rows[0]] != ["kind", "x", "y"]:
         raise InputError(f"{path}, line 1: the header must be kind,x,y")
     cells: dict[str, list[Cell]] = {"start": [], "goal": []}

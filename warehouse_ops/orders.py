@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import bisect
 import csv
+import io
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,7 +24,7 @@ from typing import Callable
 import numpy as np
 import simpy
 
-from .errors import InputError
+from .errors import InputError, read_input
 from .scenario import OrdersConfig, ProfilePoint, StorageConfig
 
 STREAMS = ("outbound_arrivals", "outbound_lines", "inbound_arrivals", "inbound_lines")
@@ -229,11 +230,7 @@ class OrderSource:
 
 def read_replay(path: Path, catalogue: SkuCatalogue) -> list[Order]:
     """Orders from a CSV log ``t,order,sku,qty,kind``, sorted by t (ties in file order)."""
-    try:
-        with open(path, newline="", encoding="utf-8-sig") as fh:
-            rows = list(_numbered_rows(csv.reader(fh)))
-    except OSError as err:
-        raise InputError(f"{path}: cannot read the order log: {err.strerror}") from None
+    rows = list(_numbered_rows(csv.reader(io.StringIO(read_input(path, "the order log"), newline=""))))
     if not rows:
         raise InputError(f"{path}: the order log is empty (expected header {','.join(REPLAY_HEADER)})")
     _check_header(path, rows[0][1])

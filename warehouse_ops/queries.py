@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .distances import DistanceMaps
-from .errors import InputError
+from .errors import InputError, read_input
 from .layout import Cell, Layout
 
 RESULT_COLUMNS = ("sx", "sy", "gx", "gy", "length", "optimal", "success", "seconds")
@@ -53,13 +53,6 @@ def _nonempty(queries: list[Query], path: Path) -> list[Query]:
     return queries
 
 
-def _read(path: Path) -> str:
-    try:
-        return path.read_text()
-    except (OSError, UnicodeDecodeError) as err:
-        raise InputError(f"{path}: cannot read: {getattr(err, 'strerror', None) or 'not a text file'}") from None
-
-
 def _check_cell(layout: Layout, cell: Cell, what: str, where: str) -> None:
     if not (0 <= cell[0] < layout.width and 0 <= cell[1] < layout.height):
         raise InputError(f"{where}: {what} ({cell[0]}, {cell[1]}) is off the "
@@ -71,7 +64,7 @@ def _check_cell(layout: Layout, cell: Cell, what: str, where: str) -> None:
 def read_scen(path: str | Path, layout: Layout) -> list[Query]:
     """Queries of a MovingAI .scen file (its octile optimum is ignored)."""
     path = Path(path)
-    lines = _read(path).splitlines()
+    lines = read_input(path).splitlines()
     queries = []
     for n, line in enumerate(lines, 1):
         if not line.strip() or (n == 1 and line.lower().startswith("version")):
@@ -93,7 +86,7 @@ def read_scen(path: str | Path, layout: Layout) -> list[Query]:
 def read_pairs(path: str | Path, layout: Layout) -> list[Query]:
     """Queries of a CSV with header ``sx,sy,gx,gy``."""
     path = Path(path)
-    rows = list(csv.reader(_read(path).splitlines()))
+    rows = list(csv.reader(read_input(path).splitlines()))
     if not rows or [c.strip() for c in rows[0]] != ["sx", "sy", "gx", "gy"]:
         raise InputError(f"{path}, line 1: the header must be sx,sy,gx,gy")
     queries = []

@@ -8,7 +8,7 @@ from typing import Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, field_validator, model_validator
 
-from .errors import InputError
+from .errors import InputError, read_input
 
 
 class Strict(BaseModel):
@@ -401,10 +401,7 @@ def scenario_from_dict(data: dict, source: str = "<scenario>", base_dir: str = "
 def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
     """Read and validate a scenario YAML file, then apply ``--set`` overrides."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as err:
-        raise InputError(f"{path}: cannot read the scenario: {err.strerror}") from None
+    text = read_input(path, "the scenario")
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as err:
