@@ -19,14 +19,15 @@ EXECUTORS = ("local", "ray")
 
 
 def one_thread() -> None:
-    """Worker initialiser: one BLAS/torch thread per process."""
+    """Worker initialiser: one BLAS/torch thread per process.
+
+    A torch imported later reads ``OMP_NUM_THREADS`` then, so torch is not
+    imported here (that took 2 s per worker, for jobs that may never use it).
+    """
     os.environ["OMP_NUM_THREADS"] = "1"
     os.environ["MKL_NUM_THREADS"] = "1"
     if "torch" in sys.modules:
         sys.modules["torch"].set_num_threads(1)
-    else:
-        import torch
-        torch.set_num_threads(1)
 
 
 def _call_one_thread(fn: Callable, job: Any) -> Any:
