@@ -11,6 +11,7 @@ import lifelong  # noqa: E402
 import pogema_speed  # noqa: E402
 import reserve_vs_astar  # noqa: E402
 import sim_speed  # noqa: E402
+import sweep_speed  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -25,6 +26,8 @@ def main(argv: list[str] | None = None) -> None:
     reserve_vs_astar.main(quick)
     print("== lifelong MAPF: wfi_warehouse vs published POGEMA results ==", flush=True)
     lifelong.main(quick)
+    print("== sweep: medium.yaml over robot counts, serial vs Ray with 2 workers ==", flush=True)
+    sweep_speed.main(quick)
 
 
 if __name__ == "__main__":

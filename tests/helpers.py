@@ -1,8 +1,18 @@
 """Small scenario builders shared by the tests."""
 from __future__ import annotations
 
+from pathlib import Path
+
 from warehouse_ops.cli import main
 from warehouse_ops.scenario import scenario_from_dict
+
+
+SCENARIOS_DIR = Path(__file__).resolve().parents[1] / "scenarios"
+
+
+def bundled_scenarios() -> list[Path]:
+    """Every scenario file under ``scenarios/`` (sweep files, under ``scenarios/sweeps/``, are not scenarios)."""
+    return sorted(p for p in SCENARIOS_DIR.rglob("*.yaml") if "sweeps" not in p.relative_to(SCENARIOS_DIR).parts)
 
 
 def inline_scenario(layout: str, **sections):

@@ -5,6 +5,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from helpers import bundled_scenarios
 
 from warehouse_ops.errors import InputError
 from warehouse_ops.scenario import (Scenario, apply_overrides, dump_scenario, load_scenario,
@@ -12,7 +13,7 @@ from warehouse_ops.scenario import (Scenario, apply_overrides, dump_scenario, lo
 from warehouse_ops.simulation import build_layout
 
 REPO = Path(__file__).resolve().parents[1]
-BUNDLED = sorted({*REPO.glob("scenarios/*.yaml"), *REPO.glob("scenarios/**/*.yaml")})
+BUNDLED = bundled_scenarios()
 
 MINIMAL = "name: mini\nlayout:\n  text: |\n    P.R\n    ..D\n"
 

@@ -7,6 +7,7 @@ import traceback
 from pathlib import Path
 
 from .errors import InputError
+from .parallel import EXECUTORS
 
 
 class _Parser(argparse.ArgumentParser):
@@ -53,6 +54,15 @@ def build_parser() -> argparse.ArgumentParser:
     route.add_argument("--policy", metavar="DIR", help="folder of a trained policy")
     route.add_argument("--out", help="CSV of results (default: stdout)")
     route.add_argument("--paths", metavar="JSONL", help="write each path as a JSON line")
+
+    sweep = sub.add_parser("sweep", help="run a grid of scenario x parameters x policies x seeds, resumably")
+    sweep.add_argument("sweep", help="sweep YAML file")
+    sweep.add_argument("--executor", choices=EXECUTORS, default="local",
+                       help="local processes (default) or ray (RAY_ADDRESS if set, else a local Ray)")
+    sweep.add_argument("--workers", type=int, metavar="N", help="points run at once (default: the machine's cores)")
+    sweep.add_argument("--out", help="output folder (default reports/sweep-<sweep name>)")
+    sweep.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                       help="override a scenario key in every point (repeatable)")
     return p
 
 
@@ -66,6 +76,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "train":
             from .commands import train_command
             return train_command(args)
+        if args.command == "sweep":
+            from .commands import sweep_command
+            return sweep_command(args)
         if args.command == "route":
             from .commands import route_command
             return route_command(args)

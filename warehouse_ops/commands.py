@@ -76,12 +76,16 @@ def run_command(args) -> int:
     return 0
 
 
-def write_run(scenario, layout, folder: Path, dirs: dict[str, str] | None = None, report: bool = True):
-    """Simulate into *folder*: events, KPIs, resolved scenario, run metadata, map, slots, report."""
+def write_run(scenario, layout, folder: Path, dirs: dict[str, str] | None = None, report: bool = True,
+              progress: bool | None = None):
+    """Simulate into *folder*: events, KPIs, resolved scenario, run metadata, map, slots, report.
+
+    *progress*: a bar over simulated time (default: on a terminal).
+    """
     from .kpis import slot_fill
     from .scenario import dump_scenario
     from .simulation import simulate
-    result = simulate(scenario, folder / "events.parquet", dirs, layout=layout)
+    result = simulate(scenario, folder / "events.parquet", dirs, progress=progress, layout=layout)
     events = result.events()
     write_json(folder / "kpis.json", result.kpis)
     (folder / "scenario.yaml").write_text(dump_scenario(scenario))
@@ -118,6 +122,21 @@ def train_command(args) -> int:
                            init=args.init)
     print(summary(scenario.name, result))
     print(out / "report.html")
+    return 0
+
+
+def sweep_command(args) -> int:
+    """``sweep``: run every point of a sweep file (resuming a partial sweep), results.parquet, the report."""
+    from .sweep import load_sweep
+    from .sweep_run import run_sweep
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers {args.workers}: must be at least 1")
+    sweep = load_sweep(args.sweep, args.set)
+    out = Path(args.out) if args.out else sweep.default_out
+    done = run_sweep(sweep, out, args.executor, args.workers)
+    print(f"{sweep.name}: {done.points} points ({done.resumed} already done, {done.ran} run on {args.executor}) "
+          f"in {done.wall_s:.1f} s; results in {done.results}")
+    print(done.report)
     return 0
 
 

@@ -322,6 +322,10 @@ def _parse_value(text: str) -> Any:
         return text
 
 
+PATH_KEYS = ("layout.map", "orders.replay.file", "orders.lifelong.cells")
+"""Keys whose value is a file path: relative to the scenario file, or to the cwd in ``--set``."""
+
+
 def apply_overrides(data: dict, overrides: list[str], source: str) -> dict:
     """Apply ``KEY=VALUE`` dotted overrides to raw scenario data."""
     for item in overrides:
@@ -342,14 +346,13 @@ def apply_overrides(data: dict, overrides: list[str], source: str) -> dict:
                 if other != parts[1]:
                     data.get("layout", {}).pop(other, None)
         value = _parse_value(value)
-        if parts in (["layout", "map"], ["orders", "replay", "file"], ["orders", "lifelong", "cells"]) \
-                and isinstance(value, str):
+        if ".".join(parts) in PATH_KEYS and isinstance(value, str):
             value = str(Path(value).absolute())  # a path typed on the command line is relative to the cwd
         node[parts[-1]] = value
     return data
 
 
-def _key_line(text: str, loc: tuple) -> int | None:
+def key_line(text: str, loc: tuple) -> int | None:
     """Line (1-based) of a dotted key in YAML *text*, if it can be found."""
     try:
         node = yaml.compose(text)
@@ -376,7 +379,7 @@ def format_validation(err: ValidationError, source: str, text: str = "") -> str:
     for e in err.errors():
         loc = tuple(p for p in e["loc"] if not (isinstance(p, str) and p.startswith("function-")))
         key = ".".join(str(p) for p in loc)
-        line = _key_line(text, loc) if text else None
+        line = key_line(text, loc) if text else None
         where = f"{source}, line {line}" if line else source
         msg = e["msg"].removeprefix("Value error, ")
         if e["type"] == "extra_forbidden":
@@ -398,10 +401,9 @@ def scenario_from_dict(data: dict, source: str = "<scenario>", base_dir: str = "
     return scenario
 
 
-def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
-    """Read and validate a scenario YAML file, then apply ``--set`` overrides."""
-    path = Path(path)
-    text = read_input(path, "the scenario")
+def read_yaml(path: Path, what: str) -> tuple[Any, str]:
+    """The data and text of a user's YAML file (a *what* file); broken or empty YAML is an InputError."""
+    text = read_input(path, f"the {what}")
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as err:
@@ -410,7 +412,14 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scena
         problem = getattr(err, "problem", None) or str(err)
         raise InputError(f"{path}{where}: broken YAML: {problem}") from None
     if data is None:
-        raise InputError(f"{path}: the scenario file is empty")
+        raise InputError(f"{path}: the {what} file is empty")
+    return data, text
+
+
+def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
+    """Read and validate a scenario YAML file, then apply ``--set`` overrides."""
+    path = Path(path)
+    data, text = read_yaml(path, "scenario")
     if overrides:
         if not isinstance(data, dict):
             raise InputError(f"{path}: a scenario is a YAML mapping of keys")
@@ -418,7 +427,7 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scena
         text = ""  # line numbers no longer match the file
     scenario = scenario_from_dict(data, str(path), str(path.parent), text)
     if text and scenario.layout.text is not None:
-        scenario._text_line = _key_line(text, ("layout", "text")) or 0
+        scenario._text_line = key_line(text, ("layout", "text")) or 0
     return scenario
 
 

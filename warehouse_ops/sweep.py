@@ -1,0 +1,272 @@
+"""What-if sweeps: the sweep file, and its grid of points (scenario x parameters x policies x seeds).
+
+A sweep file names one or more base scenarios (relative to the sweep file),
+the scenario keys to vary (``parameters``: a list of values, or a range
+``{start, stop, step}`` with *stop* included when the steps land on it),
+the routing and slotting policies and the seeds. Every combination is a
+point: the base scenario with ``set``, ``duration_s``, the command line's
+``--set``, then the point's own values applied as ``--set`` overrides, so it
+is validated like ``run --set`` would validate it. Running the points is
+``sweep_run.py``'s job.
+"""
+from __future__ import annotations
+
+import hashlib
+import itertools
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Annotated, Any
+
+import yaml
+from pydantic import BeforeValidator, Field, ValidationError, field_validator
+
+from .commands import check_policy_names
+from .errors import InputError
+from .scenario import PATH_KEYS, Strict, dump_scenario, format_validation, key_line, load_scenario, read_yaml
+
+RESERVED = {"seed": "seeds", "policies.routing": "policies.routing", "policies.slotting": "policies.slotting"}
+"""Scenario keys a sweep varies with its own keys (parameter key -> the sweep key to use)."""
+
+
+def range_values(start: float, stop: float, step: float) -> list[float | int]:
+    """start, start + step, ... up to stop (included when a step lands on it); ints if all three are."""
+    if step <= 0:
+        raise ValueError(f"step must be above 0 (got {step})")
+    if stop < start:
+        raise ValueError(f"stop ({stop}) must not be below start ({start})")
+    n = int(math.floor((stop - start) / step + 1e-9)) + 1
+    if all(isinstance(v, int) for v in (start, stop, step)):
+        return [start + i * step for i in range(n)]
+    return [round(start + i * step, 12) for i in range(n)]
+
+
+def _values(raw: Any) -> list[Any]:
+    """A list of values, or a range ``{start, stop, step}`` expanded to one; non-empty, no repeats."""
+    if isinstance(raw, dict):
+        keys = set(raw)
+        if keys != {"start", "stop", "step"}:
+            raise ValueError(f"a range is {{start, stop, step}} (got keys {', '.join(sorted(map(str, keys)))})")
+        bounds = [raw[k] for k in ("start", "stop", "step")]
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in bounds):
+            raise ValueError("start, stop and step of a range must be numbers")
+        return range_values(*bounds)
+    if not isinstance(raw, list):
+        raise ValueError(f"give a list of values or a range {{start, stop, step}} (got {raw!r})")
+    if not raw:
+        raise ValueError("needs at least one value")
+    repeats = [v for i, v in enumerate(raw) if v in raw[:i]]
+    if repeats:
+        raise ValueError(f"value {repeats[0]!r} is listed twice")
+    return raw
+
+
+Values = Annotated[list[Any], BeforeValidator(_values)]
+
+
+class SweepPolicies(Strict):
+    """Policies to run every point with (left out: the scenario's own)."""
+    routing: Values | None = Field(None, description="routing policies, e.g. [astar, astar-reserve]")
+    slotting: Values | None = Field(None, description="slotting policies, e.g. [emptiest, abc]")
+
+
+class SweepFile(Strict):
+    """A sweep: base scenarios, the keys to vary, policies and seeds."""
+    name: str | None = Field(None, description="a short name (default: the sweep file's name)")
+    description: str = Field("", description="what question this sweep answers")
+    scenario: str | list[str] = Field(..., description="base scenario file(s), relative to the sweep file")
+    parameters: dict[str, Values] = Field(default_factory=dict,
+                                          description="scenario key -> values (a list or {start, stop, step})")
+    policies: SweepPolicies = Field(default_factory=SweepPolicies)
+    seeds: Values | None = Field(None, description="root seeds (default: the scenario's seed)")
+    duration_s: float | None = Field(None, gt=0, description="simulated seconds of every point")
+    set: dict[str, Any] = Field(default_factory=dict, description="scenario key -> value, fixed for every point")
+    point_reports: bool = Field(False, description="write each point's report.html (about 4 MB each)")
+
+    @field_validator("seeds")
+    @classmethod
+    def _int_seeds(cls, seeds):
+        bad = [s for s in seeds or [] if not isinstance(s, int) or isinstance(s, bool) or s < 0]
+        if bad:
+            raise ValueError(f"seeds are integers >= 0 (got {bad[0]!r})")
+        return seeds
+
+    @field_validator("parameters")
+    @classmethod
+    def _own_keys(cls, parameters):
+        for key in parameters:
+            if key in RESERVED:
+                raise ValueError(f"vary {key} with the sweep's key {RESERVED[key]}, not as a parameter")
+        return parameters
+
+    @property
+    def scenarios(self) -> list[str]:
+        """The base scenario paths as given."""
+        return [self.scenario] if isinstance(self.scenario, str) else list(self.scenario)
+
+
+@dataclass
+class Point:
+    """One grid point: a base scenario with overrides, and what identifies it in the results."""
+    index: int
+    id: str
+    base: str
+    overrides: list[str]
+    scenario: str
+    routing: str
+    slotting: str
+    seed: int
+    parameters: dict[str, Any]
+
+    def meta(self) -> dict:
+        """What ``point.json`` records and the results' leading columns hold."""
+        return {"id": self.id, "scenario": self.scenario, "routing": self.routing, "slotting": self.slotting,
+                "seed": self.seed, "parameters": self.parameters}
+
+
+@dataclass
+class Sweep:
+    """A validated sweep file and its grid of points, in grid order."""
+    source: Path
+    config: SweepFile
+    points: list[Point]
+    sets: list[str] = field(default_factory=list)
+
+    @property
+    def name(self) -> str:
+        return self.config.name or self.source.stem
+
+    @property
+    def parameters(self) -> list[str]:
+        return list(self.config.parameters)
+
+    @property
+    def default_out(self) -> Path:
+        """``reports/sweep-<name>``, the name made safe as one folder name."""
+        return Path("reports") / f"sweep-{_slug(self.name)}"
+
+
+def yaml_value(value: Any) -> str:
+    """*value* as the text of a ``--set`` override that reads back as exactly *value*."""
+    text = yaml.safe_dump(value, default_flow_style=True, width=10**9)
+    return text.removesuffix("\n").removesuffix("\n...").strip()
+
+
+def _absolute(key: str, value: Any, folder: Path) -> Any:
+    """A path value given in the sweep file, made absolute from the sweep file's folder."""
+    if key in PATH_KEYS and isinstance(value, str) and not Path(value).is_absolute():
+        return str((folder / value).absolute())
+    return value
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9._=+-]+", "_", text)[:100]
+
+
+def point_id(scenario, parameters: dict[str, Any]) -> str:
+    """``<scenario>-<routing>-<slotting>-seed<N>-<k=v>...-<hash>``; the hash is of the resolved scenario."""
+    digest = hashlib.sha256(dump_scenario(scenario).encode()).hexdigest()[:10]
+    parts = [scenario.name, scenario.policies.routing, scenario.policies.slotting, f"seed{scenario.seed}"]
+    parts += [f"{k}={v}" for k, v in parameters.items()]
+    return f"{_slug('-'.join(map(str, parts)))}-{digest}"
+
+
+def load_sweep_file(path: Path) -> tuple[SweepFile, str]:
+    """The validated sweep file and its text."""
+    data, text = read_yaml(path, "sweep")
+    if not isinstance(data, dict):
+        raise InputError(f"{path}: a sweep is a YAML mapping of keys, got {type(data).__name__}")
+    try:
+        return SweepFile.model_validate(data), text
+    except ValidationError as err:
+        raise InputError(format_validation(err, str(path), text)) from None
+
+
+def _where(path: Path, text: str, *loc) -> str:
+    line = key_line(text, loc)
+    return f"{path}, line {line}" if line else str(path)
+
+
+def _check_policies(config: SweepFile, path: Path, text: str) -> None:
+    """Every policy name the sweep file gives exists (exit 2 naming the sweep key otherwise)."""
+    for decision in ("routing", "slotting"):
+        for i, name in enumerate(getattr(config.policies, decision) or []):
+            try:
+                check_policy_names(*((name, None) if decision == "routing" else (None, name)))
+            except InputError as err:
+                raise InputError(f"{_where(path, text, 'policies', decision, i)}: key policies.{decision}: "
+                                 f"{err}") from None
+
+
+def load_sweep(path: str | Path, sets: list[str] | None = None) -> Sweep:
+    """Read and validate a sweep file and every point of its grid; ``--set`` *sets* apply to every point."""
+    path = Path(path)
+    config, text = load_sweep_file(path)
+    sets = list(sets or [])
+    clash = sorted({s.partition("=")[0].strip() for s in sets} & set(config.parameters))
+    if clash:
+        raise InputError(f"--set {clash[0]}: {path} varies this key (parameters.{clash[0]}); change it there")
+    _check_policies(config, path, text)
+    folder = path.parent
+    fixed = [f"{k}={yaml_value(_absolute(k, v, folder))}" for k, v in config.set.items()]
+    if config.duration_s is not None:
+        fixed.append(f"duration_s={yaml_value(config.duration_s)}")
+    points: list[Point] = []
+    for i, rel in enumerate(config.scenarios):
+        base = (folder / rel).absolute()
+        where = _where(path, text, "scenario", *([i] if isinstance(config.scenario, list) else []))
+        try:
+            scenario = load_scenario(base, fixed + sets)
+        except InputError as err:
+            raise InputError(f"{where}: key scenario: {err}") from None
+        _check_each_value(config, path, text, base, fixed + sets)
+        points += _grid(config, path, base, fixed + sets, scenario, len(points))
+    _check_unique(points, path)
+    for routing, slotting, base in sorted({(p.routing, p.slotting, p.base) for p in points}):
+        check_policy_names(routing, slotting, base)
+    return Sweep(path, config, points, sets)
+
+
+def _check_each_value(config: SweepFile, path: Path, text: str, base: Path, common: list[str]) -> None:
+    """Each parameter value alone on the base scenario: a bad key or value names its sweep line."""
+    for key, values in config.parameters.items():
+        for j, value in enumerate(values):
+            try:
+                load_scenario(base, common + [f"{key}={yaml_value(_absolute(key, value, path.parent))}"])
+            except InputError as err:
+                raise InputError(f"{_where(path, text, 'parameters', key, j)}: key parameters.{key} "
+                                 f"(value {value!r}): {err}") from None
+
+
+def _grid(config: SweepFile, path: Path, base: Path, common: list[str], scenario, start: int) -> list[Point]:
+    """Every point of one base scenario: parameters x routing x slotting x seeds, in that nesting."""
+    keys = list(config.parameters)
+    routings = config.policies.routing or [scenario.policies.routing]
+    slottings = config.policies.slotting or [scenario.policies.slotting]
+    seeds = config.seeds or [scenario.seed]
+    points = []
+    combos = itertools.product(itertools.product(*config.parameters.values()), routings, slottings, seeds)
+    for values, routing, slotting, seed in combos:
+        params = dict(zip(keys, values))
+        overrides = common + [f"{k}={yaml_value(_absolute(k, v, path.parent))}" for k, v in params.items()] + [
+            f"policies.routing={yaml_value(routing)}", f"policies.slotting={yaml_value(slotting)}",
+            f"seed={seed}"]
+        try:
+            sc = load_scenario(base, overrides)
+        except InputError as err:
+            where = ", ".join(f"{k}={v!r}" for k, v in params.items())
+            raise InputError(f"{path}: point ({where}, {routing}, {slotting}, seed {seed}): {err}") from None
+        points.append(Point(start + len(points), point_id(sc, params), str(base), overrides, sc.name,
+                            routing, slotting, seed, params))
+    return points
+
+
+def _check_unique(points: list[Point], path: Path) -> None:
+    """Two points that resolve to the same scenario would share one folder."""
+    seen: dict[str, Point] = {}
+    for p in points:
+        if p.id in seen:
+            raise InputError(f"{path}: two points are the same scenario ({seen[p.id].parameters} and "
+                             f"{p.parameters}, {p.routing}, {p.slotting}, seed {p.seed}); drop one value")
+        seen[p.id] = p
