@@ -81,7 +81,10 @@ def _ordered(values: pd.Series) -> list:
 
 
 def curves(df: pd.DataFrame, parameters: list[str], kpis: list[str]) -> pd.DataFrame:
-    """Per parameter, series, value and KPI: n, mean, low, high (columns parameter, series, x, kpi, ...)."""
+    """Per parameter, series, value and KPI: n, mean, low, high (columns parameter, series, x, kpi, ...).
+
+    Series keep the grid's order; within one series and KPI, rows run along the parameter's values.
+    """
     rows = []
     for p in parameters:
         labels = series_labels(df, [q for q in parameters if q != p])
@@ -92,7 +95,7 @@ def curves(df: pd.DataFrame, parameters: list[str], kpis: list[str]) -> pd.DataF
                 rows.append({"parameter": p, "series": series, "x": x, "order": order[x], "kpi": kpi,
                              "n": n, "mean": mean, "low": lo, "high": hi})
     out = pd.DataFrame(rows, columns=["parameter", "series", "x", "order", "kpi", "n", "mean", "low", "high"])
-    return out.sort_values(["parameter", "series", "kpi", "order"], kind="stable").reset_index(drop=True)
+    return out.sort_values(["order"], kind="stable").reset_index(drop=True)
 
 
 def knee(counts: list[float], means: list[float], gain: float = KNEE_GAIN) -> float | None:
