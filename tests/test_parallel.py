@@ -36,3 +36,8 @@ def test_ray_gives_the_same_results_as_local():
     jobs = [3, 5, 7, 9]  # Ray workers import fn by module: a library function, not this test file's
     local = dict(run_jobs(math.factorial, jobs, workers=2, progress=False))
     assert dict(run_jobs(math.factorial, jobs, executor="ray", workers=2, progress=False)) == local
+
+
+def test_local_ray_workers_run_at_the_callers_priority():
+    pytest.importorskip("ray")
+    assert {nice for _, nice in run_jobs(os.nice, [0, 0], executor="ray", workers=2, progress=False)} == {os.nice(0)}

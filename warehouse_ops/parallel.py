@@ -92,7 +92,10 @@ def _ray(fn, jobs, workers):
     started = not ray.is_initialized()
     if started:
         address = os.environ.get("RAY_ADDRESS")
-        options = {"address": address} if address else {"num_cpus": workers or os.cpu_count()}
+        # a local Ray's workers at the caller's priority: Ray's default niceness of 15 lets every other
+        # process on a shared machine go first (a sweep on Ray ran slower than serially here)
+        options = {"address": address} if address else {"num_cpus": workers or os.cpu_count(),
+                                                        "_system_config": {"worker_niceness": 0}}
         ray.init(include_dashboard=False, log_to_driver=False, configure_logging=False, **options)
     try:
         remote = ray.remote(_call_one_thread)
