@@ -170,13 +170,15 @@ def test_interrupted_sweep_resumes_without_redoing_finished_points(local_run, tm
     finished = [point_folder(tmp_path, p) for p in sweep.points[:5]]
     assert [f.is_dir() for f in finished] == [True] * 5 and not point_folder(tmp_path, sweep.points[5]).exists()
     (finished[4] / "kpis.json").unlink()  # a half-written point: it must be run again
+    (finished[3] / "point.json").write_text("{")  # and a damaged one
     (tmp_path / "points" / ".staging-leftover").mkdir()
-    stamps = {f: (f / "events.parquet").stat().st_mtime_ns for f in finished[:4]}
+    stamps = {f: (f / "events.parquet").stat().st_mtime_ns for f in finished[:3]}
 
     code, stdout, _ = run_cli(capsys, "sweep", QUICK, "--out", tmp_path, *SHORT)
-    assert code == 0 and "24 points (4 already done, 20 run on local)" in stdout
-    assert {f: (f / "events.parquet").stat().st_mtime_ns for f in finished[:4]} == stamps, "not redone"
-    assert (finished[4] / "kpis.json").is_file() and not (tmp_path / "points" / ".staging-leftover").exists()
+    assert code == 0 and "24 points (3 already done, 21 run on local)" in stdout
+    assert {f: (f / "events.parquet").stat().st_mtime_ns for f in finished[:3]} == stamps, "not redone"
+    assert (finished[4] / "kpis.json").is_file() and json.loads((finished[3] / "point.json").read_text())
+    assert not (tmp_path / "points" / ".staging-leftover").exists()
     pd.testing.assert_frame_equal(results(tmp_path).drop(columns=WALL), local_run[1].drop(columns=WALL))
 
     code, stdout, _ = run_cli(capsys, "sweep", QUICK, "--out", tmp_path, *SHORT)

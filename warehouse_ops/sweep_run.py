@@ -3,9 +3,10 @@
 The output folder holds ``points/<point id>/`` (a run folder as ``run
 --no-report`` writes it, plus ``point.json``) and ``results.parquet``. A
 point is written into a staging folder beside the others and renamed into
-place in one step, so a folder under ``points/`` is either complete or
-left from a crash in an older layout; a folder that lacks any of
-:data:`POINT_FILES` is removed and run again. Points whose folder is complete
+place in one step, so a folder under ``points/`` is complete unless
+something else wrote into it or damaged it; a folder that lacks any of
+:data:`POINT_FILES` (or whose ``point.json`` does not match) is removed and
+run again. Points whose folder is complete
 are not run again: that is the resume. ``results.parquet`` is rebuilt from the
 complete point folders of the grid (grid order, one row per point), written
 atomically at most every :data:`WRITE_EVERY_S` seconds while points finish,
@@ -47,6 +48,7 @@ class PointJob:
 
 
 def point_folder(out: Path, point: Point) -> Path:
+    """Where *point*'s run folder goes in the sweep folder *out*."""
     return out / "points" / point.id
 
 
@@ -59,7 +61,8 @@ def read_point(folder: Path) -> dict | None:
         kpis = json.loads((folder / "kpis.json").read_text())
     except (OSError, ValueError):
         return None
-    if not isinstance(meta, dict) or meta.get("id") != folder.name or not isinstance(kpis, dict):
+    if not (isinstance(meta, dict) and isinstance(kpis, dict) and meta.get("id") == folder.name
+            and all(k in meta for k in LEADING) and isinstance(meta.get("parameters"), dict)):
         return None
     row = {k: meta[k] for k in LEADING}
     row.update({k: _cell(v) for k, v in meta["parameters"].items()})

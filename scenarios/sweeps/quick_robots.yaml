@@ -1,4 +1,4 @@
-# quick_robots: the bundled small sweep, 24 points in about a minute on 2 cores.
+# quick_robots: the bundled small sweep, 24 points in well under a minute on 2 cores.
 # Question: on the small floor, how many robots are worth having, and does
 # astar-reserve need fewer? robots.count 4, 8, 12, 16 x two routings x 3
 # seeds, half a simulated hour each (orders arrive at 300 per hour).
