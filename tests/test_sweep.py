@@ -69,6 +69,17 @@ def test_grid_is_parameters_by_policies_by_seeds(tmp_path, tiny_text):
     assert sweep.name == "s"
 
 
+def test_a_sweep_over_several_scenarios(tmp_path, tiny_text, capsys):
+    (tmp_path / "tiny.yaml").write_text(tiny_text())
+    (tmp_path / "other.yaml").write_text(tiny_text().replace("name: tiny", "name: other"))
+    (tmp_path / "s.yaml").write_text("scenario: [tiny.yaml, other.yaml]\nseeds: [1, 2]\n")
+    assert [(p.scenario, p.seed) for p in load_sweep(tmp_path / "s.yaml").points] == [
+        ("tiny", 1), ("tiny", 2), ("other", 1), ("other", 2)]
+    (tmp_path / "s.yaml").write_text("scenario: [tiny.yaml, tiny.yaml]\n")
+    assert "line 1: key scenario: tiny.yaml and tiny.yaml are both named 'tiny'" in bad_input(
+        capsys, "sweep", tmp_path / "s.yaml")
+
+
 def test_ids_are_stable_and_follow_the_resolved_scenario(tmp_path, tiny_text):
     (tmp_path / "tiny.yaml").write_text(tiny_text())
     (tmp_path / "s.yaml").write_text("scenario: tiny.yaml\nparameters:\n  robots.count: [1, 2]\n")

@@ -213,6 +213,7 @@ def load_sweep(path: str | Path, sets: list[str] | None = None) -> Sweep:
     if config.duration_s is not None:
         fixed.append(f"duration_s={yaml_value(config.duration_s)}")
     points: list[Point] = []
+    names: dict[str, str] = {}
     for i, rel in enumerate(config.scenarios):
         base = (folder / rel).absolute()
         where = _where(path, text, "scenario", *([i] if isinstance(config.scenario, list) else []))
@@ -220,6 +221,10 @@ def load_sweep(path: str | Path, sets: list[str] | None = None) -> Sweep:
             scenario = load_scenario(base, fixed + sets)
         except InputError as err:
             raise InputError(f"{where}: key scenario: {err}") from None
+        if scenario.name in names:
+            raise InputError(f"{where}: key scenario: {rel} and {names[scenario.name]} are both named "
+                             f"{scenario.name!r}; the results tell scenarios apart by name")
+        names[scenario.name] = rel
         _check_each_value(config, path, text, base, fixed + sets)
         points += _grid(config, path, base, fixed + sets, scenario, len(points))
     _check_unique(points, path)
