@@ -131,6 +131,7 @@ def compute_kpis(df: pd.DataFrame, warmup_s: float = 0.0, wall_time_s: float | N
         "safety_stops": int(((df["event"] == "safety_stop") & robot & after).sum()),
         "safety_stop_s": robot_seconds_in(df, "safety_stop", warmup_s),
         "deadlocks": int(((df["event"] == "deadlock") & after).sum()),
+        "policy_fallbacks": int(((df["event"] == "policy_fallback") & after).sum()),
         "stockouts": int(((df["event"] == "stockout") & after).sum()),
         "putaways_rejected": int(((df["event"] == "putaway_rejected") & after).sum()),
         "units_picked": int(df.loc[(df["event"] == "pick") & after, "qty"].sum()),

@@ -56,6 +56,8 @@ class World:
         self.traffic = Traffic(self.env, log, safety.protective_distance, safety.stop, safety.recheck_s)
         if hasattr(self.router, "observe"):
             self.router.observe(self.traffic.holder)
+        if getattr(self.router, "stepwise", False):
+            self.router.bind(self.env, self.traffic.holder, self.traffic.humans)
         self.station_cells = {s.id: simpy.Store(self.env) for s in layout.stations}
         for s in layout.stations:
             self.station_cells[s.id].items.extend(s.cells)

@@ -104,6 +104,8 @@ class Robot:
         router = self.world.router
         if getattr(router, "timed", False):
             yield from self.follow_plans(goal, until)
+        elif getattr(router, "stepwise", False):
+            yield from self.follow_policy(goal, until)
         else:
             yield from self.drive(goal, router.plan, until)
 
@@ -184,6 +186,35 @@ class Robot:
                 yield env.timeout(step_s)
                 if late:
                     break  # off the reserved schedule: plan again from here
+
+    def follow_policy(self, goal: Cell, until: simpy.Event | None = None):
+        """Process: one move per tick as a learned policy chooses; ``astar`` takes over past its step budget.
+
+        The safety layer refuses a chosen move into a taken cell (the robot
+        stays a tick, logged ``blocked``); so is a choice that is not a free
+        neighbour.
+        """
+        w = self.world
+        env, router, traffic = w.env, w.router, w.traffic
+        step_s = 1.0 / w.config.robots.speed
+        for _ in range(router.step_budget(self.cell, goal)):
+            if self.cell == goal or (until is not None and until.triggered):
+                return
+            tick = tick_of(env.now, step_s)
+            if tick * step_s > env.now:
+                yield env.timeout(tick * step_s - env.now)
+            nxt = yield router.decide(self.name, self.cell, goal)
+            if nxt != self.cell:
+                if nxt in w.layout.neighbours(self.cell) and traffic.step(self.name, nxt):
+                    self.left_cell()
+                else:
+                    x, y = self.cell
+                    w.log.add(env.now, "blocked", self.name, x, y, other=traffic.holder.get(nxt))
+            yield env.timeout(step_s)
+        if self.cell != goal and (until is None or not until.triggered):
+            x, y = self.cell
+            w.log.add(env.now, "policy_fallback", self.name, x, y)
+            yield from self.drive(goal, router.fallback.plan, until)
 
     def left_cell(self) -> None:
         """After the first move off a station cell, hand that cell back to its queue."""

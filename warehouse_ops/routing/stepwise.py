@@ -1,0 +1,102 @@
+"""Learned routers that choose one move at a time, in batches.
+
+A learned policy (``dqn``, ``qtables``) does not plan a path: at each tick a
+robot asks for its next cell. Robots move on a common grid of ticks, so the
+asks of one instant come together; they are answered in one call to
+:meth:`StepwiseRouter.choose` (one batched forward pass for a network),
+scheduled after every event already due at that instant. The answer is a
+neighbour or the robot's own cell (wait); the simulator's safety layer still
+refuses a move into a taken cell (logged ``blocked``).
+
+A policy that has not arrived within its step budget (``budget_factor`` times
+the shortest distance plus ``budget_slack`` ticks) hands the rest of the trip
+to ``astar`` (logged ``policy_fallback``), so no run hangs on a looping policy
+and the fallbacks are counted.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import simpy
+
+from ..distances import DistanceMaps
+from ..layout import Cell, Layout
+from .astar import AStarRouter
+
+
+class Ask(NamedTuple):
+    """One robot's question: where next, from *cell*, on the way to *goal*?"""
+    agent: str
+    cell: Cell
+    goal: Cell
+
+
+class StepwiseRouter:
+    """Base of learned routers; subclasses implement :meth:`choose`."""
+
+    stepwise = True
+    budget_factor = 3
+    budget_slack = 20
+
+    def __init__(self, layout: Layout, distances: DistanceMaps, policy_dir: str | None = None):
+        self.layout = layout
+        self.distances = distances
+        self.fallback = AStarRouter(layout, distances)
+        self.holder: dict[Cell, str] = {}
+        self.humans: set[str] = set()
+        self.batches = 0
+        self.decisions = 0
+        self._env: simpy.Environment | None = None
+        self._asks: list[tuple[Ask, simpy.Event]] = []
+
+    def choose(self, asks: list[Ask]) -> list[Cell]:
+        """The next cell for every ask (a free neighbour or the cell itself)."""
+        raise NotImplementedError
+
+    def bind(self, env: simpy.Environment, holder: dict[Cell, str], humans: set[str]) -> None:
+        """See the simulator's clock and who holds which cell (humans by name)."""
+        self._env = env
+        self.holder = holder
+        self.humans = humans
+
+    def decide(self, agent: str, cell: Cell, goal: Cell) -> simpy.Event:
+        """An event whose value is *agent*'s next cell, answered with the other asks of this instant."""
+        event = self._env.event()
+        if not self._asks:
+            self._env.timeout(0).callbacks.append(self._answer)
+        self._asks.append((Ask(agent, cell, goal), event))
+        return event
+
+    def _answer(self, _event) -> None:
+        pending, self._asks = self._asks, []
+        cells = self.choose([ask for ask, _ in pending])
+        self.batches += 1
+        self.decisions += len(pending)
+        for (_, event), cell in zip(pending, cells):
+            event.succeed(cell)
+
+    def step_budget(self, start: Cell, goal: Cell) -> int:
+        """Ticks a trip may take before ``astar`` takes over."""
+        d = int(self.distances.to(goal)[start[1], start[0]])
+        return self.budget_factor * max(d, 0) + self.budget_slack
+
+    def plan(self, start: Cell, goal: Cell, avoid: frozenset[Cell] = frozenset()) -> list[Cell] | None:
+        """The roll-out of the policy alone on the map (*avoid* cells seen as robots; waits repeat a cell); None if it fails."""
+        if self.distances.to(goal)[start[1], start[0]] < 0:
+            return None
+        saved = self.holder, self.humans
+        self.holder, self.humans = {c: "robot-avoid" for c in avoid}, set()
+        try:
+            path, cell = [start], start
+            for _ in range(self.step_budget(start, goal)):
+                if cell == goal:
+                    return path
+                self.holder[cell] = "robot-self"
+                nxt = self.choose([Ask("robot-self", cell, goal)])[0]
+                if nxt in self.layout.neighbours(cell) and nxt not in avoid:
+                    del self.holder[cell]
+                    cell = nxt
+                path.append(cell)
+            return path if cell == goal else None
+        finally:
+            self.holder, self.humans = saved
