@@ -3,14 +3,18 @@
 Columns (see CONTRACT): ``t event agent x y order slot qty sku``, then
 ``kind`` (order kind), ``other`` (the other agent of a blocked move or a near
 miss) and ``value`` (a number some events carry: a slot's capacity, a
-separation). Rows are buffered per column and written in row groups, so memory
-stays flat however long the run.
+separation). Rows are buffered and written in row groups, so memory stays
+flat however long the run. Moves (most rows) are buffered apart, as four
+plain columns and the number of other rows logged before each; a flush merges
+them back into logging order (a stable sort on that number), which is much
+cheaper than building a 12-field row per move and transposing it.
 """
 from __future__ import annotations
 
 import os
 from pathlib import Path
 
+import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
@@ -45,6 +49,7 @@ class EventLog:
         self.batch_rows = batch_rows
         self.rows = 0
         self._rows: list[tuple] = []
+        self._moves: tuple[list, list, list, list, list] = ([], [], [], [], [])  # t, agent, x, y, rows before
         self._tmp = self.path.with_name(self.path.name + ".part") if self.path else None
         self._writer = pq.ParquetWriter(self._tmp, SCHEMA) if self.path else None
         self._tables: list[pa.Table] = []
@@ -55,24 +60,43 @@ class EventLog:
             qty: int | None = None, sku: str | None = None, kind: str | None = None,
             other: str | None = None, value: float | None = None) -> None:
         """Append one event."""
-        self._rows.append((t, event, agent, x, y, order, slot, qty, sku, kind, other, value))
-        if len(self._rows) >= self.batch_rows:
+        rows = self._rows
+        rows.append((t, event, agent, x, y, order, slot, qty, sku, kind, other, value))
+        if len(rows) >= self.batch_rows:
             self._flush()
 
     def move(self, t: float, agent: str, x: int, y: int) -> None:
-        """Append a move (the hot path: one call per robot step)."""
-        self._rows.append((t, "move", agent, x, y, None, None, None, None, None, None, None))
-        if len(self._rows) >= self.batch_rows:
+        """Append a move (the hot path: one call per agent step)."""
+        ts, agents, xs, ys, before = self._moves
+        ts.append(t)
+        agents.append(agent)
+        xs.append(x)
+        ys.append(y)
+        before.append(len(self._rows))
+        if len(ts) >= self.batch_rows:
             self._flush()
 
     def _flush(self) -> None:
-        """Turn the buffered rows into one Arrow row group."""
-        if not self._rows:
+        """Turn the buffered rows into one Arrow row group, in logging order."""
+        rows, moves = self._rows, self._moves
+        n_moves = len(moves[0])
+        if not rows and not n_moves:
             return
-        table = pa.Table.from_arrays([_column(v, f.type) for v, f in zip(zip(*self._rows), SCHEMA)],
-                                     schema=SCHEMA)
-        self.rows += len(self._rows)
+        parts = []
+        if rows:
+            parts.append(pa.Table.from_arrays([_column(v, f.type) for v, f in zip(zip(*rows), SCHEMA)],
+                                              schema=SCHEMA))
+        if n_moves:
+            parts.append(_move_table(moves))
+        table = pa.concat_tables(parts) if len(parts) > 1 else parts[0]
+        if rows and n_moves:
+            # other row i has key 2i+1; a move logged after k other rows has key 2k: it sorts just before row k
+            keys = np.concatenate([np.arange(len(rows), dtype=np.int64) * 2 + 1,
+                                   np.asarray(moves[4], dtype=np.int64) * 2])
+            table = table.take(pa.array(np.argsort(keys, kind="stable")))
+        self.rows += len(rows) + n_moves
         self._rows = []
+        self._moves = ([], [], [], [], [])
         if self._writer is not None:
             self._writer.write_table(table)
         else:
@@ -101,6 +125,21 @@ def _column(values, kind: pa.DataType) -> pa.Array:
     if pa.types.is_dictionary(kind):
         return pa.array(values, type=pa.string()).dictionary_encode().cast(kind)
     return pa.array(values, type=kind)
+
+
+def _move_table(moves) -> pa.Table:
+    """The buffered moves as a table of SCHEMA (columns they do not use are null)."""
+    ts, agents, xs, ys, _ = moves
+    n = len(ts)
+    given = {
+        "t": pa.array(ts, type=pa.float64()),
+        "event": pa.DictionaryArray.from_arrays(pa.array(np.zeros(n, dtype=np.int8)), pa.array(["move"])),
+        "agent": _column(agents, SCHEMA.field("agent").type),
+        "x": pa.array(xs, type=pa.int32()),
+        "y": pa.array(ys, type=pa.int32()),
+    }
+    return pa.Table.from_arrays([given[f.name] if f.name in given else pa.nulls(n, f.type) for f in SCHEMA],
+                                schema=SCHEMA)
 
 
 def to_frame(table: pa.Table):

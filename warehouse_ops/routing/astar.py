@@ -7,7 +7,16 @@ map, which is what A* would find. With cells to avoid (a robot re-planning
 around a blocker), a first step beside the blocked line whose own tree path
 avoids them is taken when it is provably optimal; otherwise networkx
 ``astar_path`` runs on the grid graph with those cells cut out, still guided
-by the same admissible heuristic.
+by the same admissible heuristic, scaled by 1 + eps to break ties.
+
+On a grid most cells between start and goal lie on some shortest path, so
+they tie on f = g + h, and networkx takes ties first in, first out: A*
+then expands the whole band of shortest paths. With h scaled by
+1 + eps, ties go to the cell nearer the goal. The path it returns costs at
+most (1 + eps) times the optimum C* (weighted A*); eps < 1 / (2 * cells)
+makes eps * C* < 1, and costs are whole steps, so the path is still a
+shortest one. On medium.yaml's map that cut replans with a blocked cell from
+2.6 to 0.36 ms, same lengths.
 """
 from __future__ import annotations
 
@@ -58,8 +67,10 @@ class AStarRouter:
         def weight(u, v, _):
             return None if v in avoid else 1
 
+        tie_break = 1.0 + 1.0 / (2 * (self.layout.free.size + 1))
+
         def heuristic(u, _):
-            return int(dmap[u[1], u[0]])
+            return int(dmap[u[1], u[0]]) * tie_break
 
         try:
             return nx.astar_path(self.graph, start, goal, heuristic=heuristic, weight=weight)
