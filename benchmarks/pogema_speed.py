@@ -9,7 +9,9 @@ of free and blocked cells (``build_layout(medium.yaml).free``). Target: >= 1.0.
 pogema counts every agent's action as a step, a wait or a move blocked by an
 obstacle or another agent included; its "moves" are the steps after which the
 agent's position changed, the counterpart of our robot moves (a robot moving
-one cell). Its agent-steps/s and the ratio to them are printed too.
+one cell). Its agent-steps/s and the ratio to them are printed too, and so
+is the ratio of all our agents' moves (the humans' too, which the kernel
+simulates cell by cell like the robots') to pogema's moves.
 
 pogema 1.4 pins old gymnasium and numpy releases, so it lives in a venv of its
 own, ``.venv-pogema`` (``make bench`` creates it), and runs in a child process
@@ -130,6 +132,7 @@ def main(argv: list[str] | None = None) -> dict:
     pog_sps = med(r["steps_per_s"] for r in pogema_runs)
     ratio = med(ratios)
     ratio_steps = med(o["run_moves_per_s"] / p["steps_per_s"] for o, p in zip(ours_runs, pogema_runs))
+    ratio_agents = med(o["run_agent_moves_per_s"] / p["moves_per_s"] for o, p in zip(ours_runs, pogema_runs))
     moved = med(p["moves"] / p["agent_steps"] for p in pogema_runs)
     version = pogema_runs[0]["pogema_version"]
 
@@ -137,13 +140,17 @@ def main(argv: list[str] | None = None) -> dict:
     print_figure(f"simulation vs pogema, medium map {AGENTS} agents", f"ratio {ratio:.2f}", "",
                  f"ours {fmt(ours_mps)} robot moves/s in the kernel run, pogema {fmt(pog_mps)} moves/s = "
                  f"{fmt(pog_sps)} agent steps/s in env.step; target >= {TARGET:.1f}{verdict}")
+    print_figure("simulation vs pogema, every agent's moves (robots and humans) in the kernel run",
+                 f"ratio {ratio_agents:.2f}", "",
+                 f"ours {fmt(med(r['run_agent_moves_per_s'] for r in ours_runs))} agent moves/s "
+                 f"(the 10 humans' moves counted too, as pogema counts all its agents')")
     print_figure("simulation vs pogema, whole simulate() (set-up, log, KPIs) against env.step",
                  f"ratio {ratio_whole:.2f}", "")
     spread = f"; per-round ratios to moves {', '.join(f'{x:.2f}' for x in ratios)}" if len(ratios) > 1 else ""
     print_figure("simulation vs pogema, ratio to pogema agent steps/s", f"{ratio_steps:.2f}", "",
                  f"pogema {version} counts waits and blocked moves as steps; "
                  f"{moved:.0%} of its agent steps moved{spread}")
-    return {"ratio": ratio, "ratio_whole_simulate": ratio_whole, "ratio_to_agent_steps": ratio_steps,
+    return {"ratio": ratio, "ratio_agent_moves": ratio_agents, "ratio_whole_simulate": ratio_whole, "ratio_to_agent_steps": ratio_steps,
             "ratios": ratios,
             "ours_moves_per_s": ours_mps, "pogema_moves_per_s": pog_mps,
             "pogema_steps_per_s": pog_sps, "pogema_moved_fraction": moved,

@@ -35,8 +35,10 @@ def moves_per_second(duration_s: float, robots: int = 100) -> dict:
         result = simulate(sc, Path(tmp) / "events.parquet", progress=False)
         wall = time.perf_counter() - t0
     moves = result.kpis["travel_cells"]
-    return {"robot_moves": moves, "wall_s": wall, "moves_per_s": moves / wall,
+    agent_moves = int((result.frame["event"] == "move").sum())  # robots and humans
+    return {"robot_moves": moves, "agent_moves": agent_moves, "wall_s": wall, "moves_per_s": moves / wall,
             "run_s": result.run_s, "run_moves_per_s": moves / result.run_s,
+            "run_agent_moves_per_s": agent_moves / result.run_s,
             "events": result.kpis["events"], "events_per_s": result.kpis["events"] / wall,
             "sim_s_per_wall_s": duration_s / wall}
 

@@ -64,7 +64,7 @@ class Storage:
         cands.sort()
         idx = np.array(cands)
         avail = np.array([self.available(i, sku) for i in cands])
-        dist = self.distances_from(dmap)[idx].astype(np.int64)  # int32 maps: the int64 sentinel below must not wrap
+        dist = dmap[self.access_y[idx], self.access_x[idx]].astype(np.int64)  # int32 maps: the int64 sentinel below must not wrap
         enough = avail >= qty
         if enough.any():
             order = np.lexsort((idx, np.where(dist < 0, np.iinfo(np.int64).max, dist), ~enough))
