@@ -112,11 +112,12 @@ class Robot:
     def drive(self, goal: Cell, plan, until: simpy.Event | None = None):
         """Process: drive to *goal* cell by cell with paths from *plan*, re-planning when blocked."""
         w = self.world
-        traffic, router = w.traffic, w.router
+        traffic, name = w.traffic, self.name
+        position, timeout = traffic.position, w.env.timeout  # the hot loop: one pass per move
         patience, step_s = w.config.robots.patience_s, 1.0 / w.config.robots.speed
         path = plan(self.cell, goal)
         i = 1
-        while self.cell != goal:
+        while position[name] != goal:
             if until is not None and until.triggered:
                 return
             if path is None or i >= len(path):
@@ -124,11 +125,12 @@ class Robot:
                 path, i = plan(self.cell, goal), 1
                 continue
             nxt = path[i]
-            moved = traffic.step(self.name, nxt) or (yield from traffic.enter(self.name, nxt, patience, until))
+            moved = traffic.step(name, nxt) or (yield from traffic.enter(name, nxt, patience, until))
             if moved:
                 i += 1
-                self.left_cell()
-                yield w.env.timeout(step_s)
+                if self.release_on_leave is not None:
+                    self.left_cell()
+                yield timeout(step_s)
             elif until is not None and until.triggered:
                 return
             elif self.break_deadlock(nxt, until):
