@@ -4,7 +4,12 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench clean
+.PHONY: demo test bench clean browser
+
+# make demo compares these (the first routing and slotting policies are the baseline); add learned ones here.
+DEMO_ROUTING ?= astar,astar-reserve
+DEMO_SLOTTING ?= emptiest,closest-open,random,abc
+DEMO_REPLICATIONS ?= 5
 
 $(STAMP): pyproject.toml Makefile
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -13,10 +18,15 @@ $(STAMP): pyproject.toml Makefile
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/warehouse-ops run scenarios/demo.yaml --out reports/demo
+	$(BIN)/warehouse-ops compare scenarios/demo.yaml --routing $(DEMO_ROUTING) --slotting $(DEMO_SLOTTING) \
+	  --replications $(DEMO_REPLICATIONS) --out reports/demo
 
-test: $(STAMP)
+test: $(STAMP) browser
 	$(BIN)/python -m pytest -n 2 tests
+
+# tests/test_browser.py opens the reports in Debian's headless chromium
+browser:
+	test -x /usr/bin/chromium || { apt-get update && apt-get install -y chromium; }
 
 # pogema 1.4 pins old gymnasium/numpy: it gets a venv of its own, made once (for benchmarks/pogema_speed.py).
 bench: $(STAMP)

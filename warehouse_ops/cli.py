@@ -32,6 +32,19 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario key (repeatable)")
     run.add_argument("--no-report", action="store_true", help="skip report.html")
 
+    compare = sub.add_parser("compare", help="run routing x slotting policies, N replications each, "
+                             "with common random numbers; KPI tables with confidence intervals and a report")
+    compare.add_argument("scenario", help="scenario YAML file")
+    compare.add_argument("--routing", required=True, metavar="R1,R2,...", help="routing policies (the first is the baseline)")
+    compare.add_argument("--slotting", metavar="S1,S2,...", help="slotting policies (default: the scenario's)")
+    compare.add_argument("--replications", type=int, default=5, metavar="N", help="replications per policy (default 5)")
+    compare.add_argument("--seed", type=int, help="root seed of the replications (overrides seed)")
+    compare.add_argument("--executor", default="local", choices=("local", "ray"), help="local (process pool, default) or ray (RAY_ADDRESS if set)")
+    compare.add_argument("--out", help="output folder (default reports/compare-<scenario name>)")
+    compare.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario key (repeatable)")
+    compare.add_argument("--policy", action="append", default=[], metavar="DIR",
+                         help="folder of a trained policy (repeatable); learned policies without one are trained and cached")
+
     train = sub.add_parser("train", help="train a learned policy (nav: the navigation DQN of the paper)")
     train.add_argument("kind", choices=("nav", "slotting", "multi"), help="what to train (this version: nav)")
     train.add_argument("--scenario", required=True, help="scenario YAML file (its grid is trained on)")
@@ -63,6 +76,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "run":
             from .commands import run_command
             return run_command(args)
+        if args.command == "compare":
+            from .commands import compare_command
+            return compare_command(args)
         if args.command == "train":
             from .commands import train_command
             return train_command(args)

@@ -45,18 +45,8 @@ def resolve_scenario(args):
 
 def policy_dirs(dirs: list[str]) -> dict[str, str]:
     """Each --policy folder by the decision it answers (read from its policy.json)."""
-    import json
-    found = {}
-    for d in dirs:
-        meta = Path(d) / "policy.json"
-        if not meta.is_file():
-            raise InputError(f"--policy {d}: no policy.json there (train one with 'warehouse-ops train')")
-        try:
-            decision = json.loads(meta.read_text())["decision"]
-        except (ValueError, KeyError, TypeError):
-            raise InputError(f"{meta}: key decision: missing or not JSON") from None
-        found[decision] = d
-    return found
+    from .policy_cache import read_policy_dir
+    return {read_policy_dir(d)["decision"]: d for d in dirs}
 
 
 def run_command(args) -> int:
@@ -102,6 +92,56 @@ def write_run(scenario, layout, folder: Path, dirs: dict[str, str] | None = None
                 "robots": scenario.robots.count, "humans": scenario.humans.count}
         write_run_report(folder / "report.html", events, result.kpis, layout.free, meta, scenario.warmup_s)
     return result
+
+
+def compare_command(args) -> int:
+    """``compare``: the policy grid over N replications with common random numbers; CSVs and the report."""
+    from .compare import learned_dirs, parse_names, run_comparison, write_comparison
+    from .policy_cache import DEFAULT_CACHE, dirs_by_policy
+    from .routing.base import load_routers
+    from .scenario import load_scenario
+    from .simulation import build_layout
+    from .slotting.base import load_slotters
+    sets = list(args.set) + ([f"seed={args.seed}"] if args.seed is not None else [])
+    scenario = load_scenario(args.scenario, sets)
+    routing = parse_names(args.routing, "--routing", load_routers())
+    slotting = parse_names(args.slotting or scenario.policies.slotting, "--slotting", load_slotters())
+    layout = build_layout(scenario)
+    say = lambda text: print(text, file=sys.stderr)  # noqa: E731
+    dirs = learned_dirs(routing + slotting, dirs_by_policy(args.policy), scenario, layout, DEFAULT_CACHE, say)
+    out = Path(args.out) if args.out else Path("reports") / f"compare-{scenario.name}"
+    result = run_comparison(scenario, layout, routing, slotting, args.replications, dirs, args.executor)
+    with staged(out) as tmp:
+        write_comparison(result, scenario, layout, tmp, training_curves(dirs))
+    print(comparison_lines(result))
+    print(out / "report.html")
+    return 0
+
+
+def training_curves(dirs: dict[str, str]):
+    """Each learned policy's ``curves.csv`` (when its folder has one), by policy name."""
+    import pandas as pd
+    return {name: pd.read_csv(Path(d) / "curves.csv") for name, d in dirs.items() if (Path(d) / "curves.csv").is_file()}
+
+
+def comparison_lines(result) -> str:
+    """The terminal summary: timing, then per headline KPI the baseline's mean and the separated differences."""
+    m = result.meta
+    lines = [f"{m['scenario']}: {len(result.combos)} policies x {m['replications']} replications "
+             f"in {result.wall_time_s:.1f} s ({m['executor']}); baseline {m['baseline']}"]
+    s = result.summary
+    for kpi in ("throughput_per_hour", "cycle_time_mean_s", "cycle_time_p95_s", "wait_s", "near_misses"):
+        rows = s[s["kpi"] == kpi]
+        base = rows[rows["verdict"] == "baseline"]
+        if base.empty or base["mean"].isna().all():
+            continue
+        others = rows[rows["verdict"] != "baseline"]
+        cells = [f"{r.policy} {r.diff:+.3g} [{r.diff_low:+.3g}, {r.diff_high:+.3g}] {r.verdict}"
+                 for r in others.itertuples() if r.verdict not in ("no difference", "too few replications")]
+        rest = len(others) - len(cells)
+        tail = (f"{'; ' if cells else ''}{rest} no separable difference" if rest else "")
+        lines.append(f"  {kpi} (baseline {base['mean'].iloc[0]:.4g}): " + "; ".join(cells) + tail)
+    return "\n".join(lines)
 
 
 def train_command(args) -> int:

@@ -19,14 +19,15 @@ EXECUTORS = ("local", "ray")
 
 
 def one_thread() -> None:
-    """Worker initialiser: one BLAS/torch thread per process."""
+    """Worker initialiser: one BLAS/torch thread per process.
+
+    torch, when a job imports it later, reads ``OMP_NUM_THREADS`` then; a
+    worker that never needs torch does not pay its import (about 3 s here).
+    """
     os.environ["OMP_NUM_THREADS"] = "1"
     os.environ["MKL_NUM_THREADS"] = "1"
     if "torch" in sys.modules:
         sys.modules["torch"].set_num_threads(1)
-    else:
-        import torch
-        torch.set_num_threads(1)
 
 
 def _call_one_thread(fn: Callable, job: Any) -> Any:

@@ -54,8 +54,8 @@ def plotly_js() -> str:
 
 
 def figure_html(fig) -> Markup:
-    """A figure as an HTML fragment (a div and its script) without plotly.js."""
-    return Markup(fig.to_html(full_html=False, include_plotlyjs=False, config=PLOT_CONFIG))
+    """A figure as an HTML fragment (a div and its script) without plotly.js; animations wait for play."""
+    return Markup(fig.to_html(full_html=False, include_plotlyjs=False, config=PLOT_CONFIG, auto_play=False))
 
 
 def render_html(template_name: str, **context) -> str:

@@ -1,0 +1,114 @@
+"""Learned policies by name: which ``train`` kind makes each, and a cache of trained ones.
+
+``compare`` asks for a learned policy by name (``dqn``, ``qtables``,
+``maxspace-q``). Given a ``--policy DIR`` it uses that folder; otherwise it
+trains one here, once per scenario layout, seed and training arguments, and
+keeps it under ``reports/.policies/<kind>-<scenario>-<seed>-<hash>/``.
+
+``LEARNED`` maps a policy name to its decision and train kind;
+``TRAINERS`` maps a train kind to ``"module:function"``, a function
+``(scenario, layout, folder, overrides=[...])`` that writes ``policy.json``
+(and ``curves.csv``) into *folder*. A kind without a trainer is an input error.
+"""
+from __future__ import annotations
+
+import hashlib
+import importlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from . import __version__
+from .errors import InputError
+from .outputs import staged
+
+DEFAULT_CACHE = Path("reports") / ".policies"
+
+
+@dataclass(frozen=True)
+class Learned:
+    """A learned policy: the decision it answers and the ``train`` kind that makes it."""
+    decision: str
+    kind: str
+
+
+LEARNED: dict[str, Learned] = {
+    "dqn": Learned("routing", "nav"),
+    "qtables": Learned("routing", "multi"),
+    "maxspace-q": Learned("slotting", "slotting"),
+}
+
+TRAINERS: dict[str, str] = {
+    "nav": "learning.train_nav:train_nav",
+}
+
+
+def is_learned(name: str) -> bool:
+    """True for a policy that needs a trained checkpoint."""
+    return name in LEARNED
+
+
+def read_policy_dir(folder: str | Path) -> dict:
+    """The ``policy.json`` of a trained policy folder (decision, policy, ...); bad folders are input errors."""
+    meta = Path(folder) / "policy.json"
+    if not meta.is_file():
+        raise InputError(f"--policy {folder}: no policy.json there (train one with 'warehouse-ops train')")
+    try:
+        data = json.loads(meta.read_text())
+    except ValueError:
+        raise InputError(f"{meta}: not JSON") from None
+    if not isinstance(data, dict) or not isinstance(data.get("decision"), str) \
+            or not isinstance(data.get("policy"), str):
+        raise InputError(f"{meta}: keys decision and policy: missing or not strings")
+    return data
+
+
+def dirs_by_policy(folders: list[str]) -> dict[str, str]:
+    """Each ``--policy`` folder by the policy name its ``policy.json`` gives (two for one name: an error)."""
+    found: dict[str, str] = {}
+    for folder in folders:
+        name = read_policy_dir(folder)["policy"]
+        if name in found:
+            raise InputError(f"--policy {folder}: a second folder for policy {name!r} (first: {found[name]})")
+        found[name] = str(folder)
+    return found
+
+
+def cache_key(kind: str, layout, overrides: list[str]) -> str:
+    """A short hash of what a training depends on besides the seed: kind, grid, arguments, version."""
+    text = "\n".join([kind, layout.to_text(), *sorted(overrides), __version__])
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+def cache_dir(name: str, scenario, layout, root: Path = DEFAULT_CACHE, overrides: list[str] | None = None) -> Path:
+    """Where the trained policy *name* for this scenario and seed is kept."""
+    kind = LEARNED[name].kind
+    key = cache_key(kind, layout, overrides or [])
+    return Path(root) / f"{kind}-{scenario.name}-{scenario.seed}-{key}"
+
+
+def trainer(kind: str):
+    """The training function of *kind*; an input error when this version cannot train it yet."""
+    if kind not in TRAINERS:
+        users = ", ".join(n for n, spec in LEARNED.items() if spec.kind == kind)
+        raise InputError(f"policy {users}: cannot train it here, 'train {kind}' is not in this version yet; "
+                         f"train it elsewhere and pass --policy DIR")
+    module, _, function = TRAINERS[kind].partition(":")
+    return getattr(importlib.import_module(module), function)
+
+
+def ensure_trained(name: str, scenario, layout, root: Path = DEFAULT_CACHE,
+                   overrides: list[str] | None = None) -> tuple[Path, bool]:
+    """The folder of a trained *name* for this scenario and seed, training it when not cached.
+
+    Returns ``(folder, trained_now)``. The training is staged, so a failed one
+    leaves no half-written cache entry.
+    """
+    folder = cache_dir(name, scenario, layout, root, overrides)
+    if (folder / "policy.json").is_file():
+        return folder, False
+    train = trainer(LEARNED[name].kind)
+    with staged(folder) as tmp:
+        train(scenario, layout, tmp, overrides=list(overrides or []))
+    read_policy_dir(folder)
+    return folder, True
