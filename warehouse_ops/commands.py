@@ -106,16 +106,30 @@ def write_run(scenario, layout, folder: Path, dirs: dict[str, str] | None = None
 
 def train_command(args) -> int:
     """``train``: train a learned policy on a scenario and write its checkpoint, curves and report."""
-    if args.kind != "nav":
-        raise InputError(f"train {args.kind}: not in this version yet (issue 5/6); this version trains 'nav'")
+    if args.kind not in ("nav", "multi"):
+        raise InputError(f"train {args.kind}: not in this version yet (issue 5); this version trains 'nav', 'multi'")
     scenario = resolve_scenario(args)
     out = Path(args.out) if args.out else Path("reports") / f"train-{args.kind}-{scenario.name}"
     from .simulation import build_layout
     layout = build_layout(scenario)
+    if args.kind == "multi":
+        return train_multi_command(args, scenario, layout, out)
     from learning.train_nav import summary, train_nav  # torch is imported only here
     with staged(out) as tmp:
         result = train_nav(scenario, layout, tmp, args.episodes, args.arg, progress=sys.stderr.isatty(),
                            init=args.init)
+    print(summary(scenario.name, result))
+    print(out / "report.html")
+    return 0
+
+
+def train_multi_command(args, scenario, layout, out: Path) -> int:
+    """``train multi``: per-robot Q-tables (learning/train_multi.py)."""
+    if args.init is not None:
+        raise InputError("train multi: --init is not supported (it starts from empty tables, as the paper does)")
+    from learning.train_multi import summary, train_multi
+    with staged(out) as tmp:
+        result = train_multi(scenario, layout, tmp, args.episodes, args.arg, progress=sys.stderr.isatty())
     print(summary(scenario.name, result))
     print(out / "report.html")
     return 0

@@ -95,7 +95,7 @@ class World:
             if getattr(self.router, "timed", False):
                 self.router.hold(robot.name, home, 0)
             self.env.process(chase_goals(robot, self.goals) if self.goals else robot.run())
-        self._start_humans(set(homes))
+        self.start_humans(set(homes))
         self.source.start()
 
     def _stock_slots(self) -> None:
@@ -110,7 +110,7 @@ class World:
                 self.storage.stock(i, skus[i], qty)
                 log.add(0.0, "stock", None, *slot.access, slot=slot.id, qty=qty, sku=skus[i])
 
-    def _start_humans(self, taken: set[Cell]) -> None:
+    def start_humans(self, taken: set[Cell]) -> None:
         """Place humans on random free cells of their areas (zones, else the floor) and start their walks."""
         cfg = self.config.humans
         n = cfg.count

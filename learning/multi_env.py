@@ -1,0 +1,258 @@
+"""A PettingZoo view of robots among walking humans: a thin adapter over the simulator's own World.
+
+:class:`MultiRobotEnv` builds a :class:`warehouse_ops.world.World` per episode
+(the scenario's layout, its humans and their walking model as SimPy
+processes, the same :class:`~warehouse_ops.traffic.Traffic` cell holding)
+and lets the agents steer the robots one tick (one robot step,
+``1 / robots.speed`` s) at a time, in place of the robots' own processes.
+"""
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from warehouse_ops.layout import Cell, Layout
+from warehouse_ops.lifelong import lifelong_cells
+from warehouse_ops.routing import local_view
+from warehouse_ops.routing.stepwise import StepwiseRouter
+from warehouse_ops.scenario import Scenario
+from warehouse_ops.simulation import build_layout
+from warehouse_ops.eventlog import EventLog
+from warehouse_ops.world import World
+
+COLLISIONS = ("obstacle", "robot", "human")
+Tasks = Literal["auto", "fixed", "random"]
+
+
+@dataclass(frozen=True)
+class Rewards:
+    """The reward of one robot for one tick (the paper gives none for its multi-agent model)."""
+    goal: float = 1.0
+    """entering the goal cell (the robot's episode ends there; it stays on the cell)"""
+    collision: float = -1.0
+    """a move into an obstacle, a robot or a human: refused, the robot stays (the paper: collisions cost reward)"""
+    step: float = -0.04
+    """every tick, moving or waiting (time costs)"""
+    progress: float = 0.1
+    """times the cells gained towards the goal by a move (+1 nearer, -1 farther): shaping towards the goal"""
+    near_miss: float = 0.0
+    """a move that brings the robot within one cell of a human"""
+
+
+class MultiRobotEnv(ParallelEnv):
+    """The scenario's robots (the agents ``robot-0`` ...) drive to goals among its walking humans.
+
+    * Tasks: ``fixed`` = the paper's set-up: robot i starts on its home and
+      drives to outbound station i (one destination per robot); ``random`` =
+      each episode, distinct random starts (homes, slot access and station
+      cells; lifelong mode: its start cells) and distinct random goals (slot
+      access and station cells; lifelong mode: its goal cells); ``auto`` =
+      fixed when every robot can have its own outbound station, else random.
+    * Observation: the robot's canonical :mod:`local view
+      <warehouse_ops.routing.local_view>`, ``Discrete(6561)``; actions:
+      ``Discrete(5)``, relative to the view's orientation (4 moves, wait).
+    * One tick: the robots act in turn, in name order (each sees the moves
+      made before it); a move into a wall, rack, robot or human is a
+      collision (refused, penalised); then the humans walk until the next
+      tick, by their SimPy processes (they never enter a taken cell).
+    * A robot's episode ends on its goal (terminated; it stays there, an
+      obstacle to the others); every robot still driving is truncated after
+      ``max_steps`` ticks (default: the simulator's step budget for the
+      longest trip, 3 x its shortest distance + 20).
+
+    :meth:`observe`, :meth:`act` and :meth:`advance` are the pieces of
+    :meth:`step`, for learners that act in turn (Algorithm 3).
+    ``info``: ``cell``, ``goal``, ``distance`` (to the goal) and after a move
+    ``event`` (``move``, ``wait``, ``goal`` or a collision: ``obstacle``,
+    ``robot``, ``human``) and ``near_miss``.
+    """
+
+    metadata = {"name": "warehouse_ops_multi_robot_v0", "render_modes": ["ansi"], "is_parallelizable": True}
+
+    def __init__(self, scenario: Scenario, layout: Layout | None = None, *, tasks: Tasks = "auto",
+                 max_steps: int | None = None, rewards: Rewards | None = None, render_mode: str | None = None):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
+        if scenario.robots.count < 1:
+            raise ValueError(f"{scenario.source}: key robots.count: the multi-robot env needs at least one robot")
+        self.scenario = scenario.model_copy(update={
+            "policies": scenario.policies.model_copy(update={"routing": "astar", "slotting": "emptiest"}),
+            "safety": scenario.safety.model_copy(update={"stop": False})})
+        self.layout = layout or build_layout(scenario)
+        self.rewards = rewards or Rewards()
+        self.render_mode = render_mode
+        self.possible_agents = [f"robot-{i}" for i in range(scenario.robots.count)]
+        outbound = [s.cells[0] for s in self.layout.stations_of("outbound")]
+        if tasks == "auto":
+            tasks = "fixed" if len(self.possible_agents) <= len(outbound) and \
+                scenario.orders.mode != "lifelong" else "random"
+        if tasks == "fixed" and len(self.possible_agents) > len(outbound):
+            raise ValueError(f"{scenario.source}: fixed tasks need an outbound station per robot "
+                             f"({len(outbound)} for {len(self.possible_agents)} robots)")
+        self.tasks = tasks
+        self.max_steps_setting = max_steps
+        self._destinations = outbound
+        self._pools: tuple[list[Cell], list[Cell]] | None = None
+        self._rng = np.random.default_rng()
+        self.agents: list[str] = []
+        self.world: World | None = None
+
+    @functools.lru_cache(maxsize=None)
+    def observation_space(self, agent: str) -> spaces.Space:
+        return spaces.Discrete(local_view.N_STATES)
+
+    @functools.lru_cache(maxsize=None)
+    def action_space(self, agent: str) -> spaces.Space:
+        return spaces.Discrete(local_view.N_ACTIONS)
+
+    def _task_pools(self, world: World) -> tuple[list[Cell], list[Cell]]:
+        """Cells random tasks start on and drive to."""
+        if self._pools is None:
+            layout = self.layout
+            if self.scenario.orders.mode == "lifelong":
+                cells = lifelong_cells(self.scenario, layout, lambda: world.homes)
+                starts, goals = sorted(set(cells["start"])), sorted(set(cells["goal"]))
+            else:
+                work = set(layout.access_cells) | set(layout.station_cells)
+                starts, goals = sorted(work | set(world.homes)), sorted(work)
+            if len(starts) < len(self.possible_agents) or len(goals) < len(self.possible_agents):
+                raise ValueError(f"{layout.source}: room for {min(len(starts), len(goals))} random tasks, "
+                                 f"not {len(self.possible_agents)}")
+            self._pools = starts, goals
+        return self._pools
+
+    def _draw_tasks(self, world: World) -> tuple[list[Cell], list[Cell]]:
+        """Start and goal cells of this episode's robots."""
+        n = len(self.possible_agents)
+        if self.tasks == "fixed":
+            return list(world.homes[:n]), self._destinations[:n]
+        starts_pool, goals_pool = self._task_pools(world)
+        starts = [starts_pool[i] for i in self._rng.choice(len(starts_pool), n, replace=False)]
+        goals: list[Cell] = []
+        for start in starts:
+            while True:
+                goal = goals_pool[int(self._rng.integers(len(goals_pool)))]
+                if goal != start and goal not in goals and world.distances.distance(start, goal) > 0:
+                    goals.append(goal)
+                    break
+        return starts, goals
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        """A new World (its humans seeded from the env's stream), robots on their starts."""
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        world_seed = int(self._rng.integers(2**31))
+        world = World(self.scenario.model_copy(update={"seed": world_seed}), self.layout, EventLog())
+        starts, goals = self._draw_tasks(world)
+        for agent, start in zip(self.possible_agents, starts):
+            world.traffic.place(agent, start)
+        world.start_humans(set(starts))
+        self.world = world
+        self.agents = list(self.possible_agents)
+        self.goal = dict(zip(self.possible_agents, goals))
+        self.start = dict(zip(self.possible_agents, starts))
+        self.shortest = {a: world.distances.distance(self.start[a], self.goal[a]) for a in self.agents}
+        self.max_steps = self.max_steps_setting or (
+            StepwiseRouter.budget_factor * max(self.shortest.values()) + StepwiseRouter.budget_slack)
+        self.tick = 0
+        self.step_s = 1.0 / self.scenario.robots.speed
+        self._settle(0.0)
+        self._frames: dict[str, int] = {}
+        self._was_near = {a: self._is_near(a) for a in self.agents}
+        self.collisions = dict.fromkeys(self.agents, 0)
+        self.near_misses = dict.fromkeys(self.agents, 0)
+        return {a: self.observe(a) for a in self.agents}, {a: self._info(a) for a in self.agents}
+
+    def _settle(self, until: float) -> None:
+        """Run the humans' processes through every event due at or before *until*."""
+        env = self.world.env
+        while env.peek() <= until:
+            env.step()
+        self._near = local_view.near_cells(self.world.traffic.holder, self.world.traffic.humans)
+
+    def _is_near(self, agent: str) -> bool:
+        return self.world.traffic.position[agent] in self._near
+
+    def _info(self, agent: str, **extra) -> dict:
+        cell, goal = self.world.traffic.position[agent], self.goal[agent]
+        return {"cell": cell, "goal": goal, "distance": self.world.distances.distance(cell, goal), **extra}
+
+    def observe(self, agent: str) -> np.int64:
+        """*agent*'s local view now (the orientation is kept to read its next action in)."""
+        traffic = self.world.traffic
+        state, frame = local_view.encode(self.layout.free, self.world.distances.to(self.goal[agent]),
+                                         traffic.holder, traffic.humans, self._near, traffic.position[agent])
+        self._frames[agent] = frame
+        return np.int64(state)
+
+    def act(self, agent: str, action) -> tuple[float, bool, dict]:
+        """*agent* moves now by *action* (in the orientation of its last observation): reward, terminated, info."""
+        if not self.action_space(agent).contains(action):
+            raise ValueError(f"action must be 0..{local_view.N_ACTIONS - 1}, got {action!r}")
+        traffic, r = self.world.traffic, self.rewards
+        cell, goal = traffic.position[agent], self.goal[agent]
+        dist = self.world.distances.to(goal)
+        nxt = local_view.target(cell, int(action), self._frames[agent])
+        reward, near_miss = r.step, False
+        if nxt == cell:
+            event = "wait"
+        elif not self.layout.is_free(nxt):
+            event = "obstacle"
+        elif nxt in traffic.holder:
+            event = "human" if traffic.holder[nxt] in traffic.humans else "robot"
+        else:
+            traffic.step(agent, nxt)
+            event = "goal" if nxt == goal else "move"
+            reward += r.progress * float(dist[cell[1], cell[0]] - dist[nxt[1], nxt[0]])
+            near_miss = self._is_near(agent) and not self._was_near[agent]
+        if event in COLLISIONS:
+            reward += r.collision
+            self.collisions[agent] += 1
+        if near_miss:
+            reward += r.near_miss
+            self.near_misses[agent] += 1
+        self._was_near[agent] = self._is_near(agent)
+        if event == "goal":
+            reward += r.goal
+        return reward, event == "goal", self._info(agent, event=event, near_miss=near_miss)
+
+    def advance(self, finished: set[str]) -> dict[str, bool]:
+        """End the tick: the humans walk to the next one; drop *finished* agents; truncations of the others."""
+        self.tick += 1
+        self._settle(self.tick * self.step_s)
+        for agent in self.agents:
+            near = self._is_near(agent)
+            if near and not self._was_near[agent] and agent not in finished:
+                self.near_misses[agent] += 1
+            self._was_near[agent] = near
+        out_of_time = self.tick >= self.max_steps
+        truncations = {a: out_of_time and a not in finished for a in self.agents}
+        self.agents = [a for a in self.agents if a not in finished and not out_of_time]
+        return truncations
+
+    def step(self, actions: dict):
+        """Every live robot acts in turn (a missing action = wait), then the humans walk one tick."""
+        live = list(self.agents)
+        rewards, terminations, infos = {}, {}, {}
+        for agent in live:
+            rewards[agent], terminations[agent], infos[agent] = self.act(agent, actions.get(agent, local_view.WAIT))
+        truncations = self.advance({a for a in live if terminations[a]})
+        observations = {a: self.observe(a) for a in live}
+        return observations, rewards, terminations, truncations, infos
+
+    def render(self):
+        """``ansi``: the grid (``#`` blocked, ``.`` free, ``h`` human, robot digits, goals as letters)."""
+        if self.render_mode != "ansi" or self.world is None:
+            return None
+        rows = [["." if f else "#" for f in row] for row in self.layout.free]
+        for i, agent in enumerate(self.possible_agents):
+            gx, gy = self.goal[agent]
+            rows[gy][gx] = chr(ord("A") + i % 26)
+        for cell, who in self.world.traffic.holder.items():
+            rows[cell[1]][cell[0]] = "h" if who in self.world.traffic.humans else who.rpartition("-")[2][-1]
+        return "\n".join("".join(r) for r in rows) + "\n"

@@ -1,0 +1,105 @@
+"""The multi-robot PettingZoo env and the local view it observes: API, symmetries, a tick as a timeline."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pettingzoo.test import parallel_api_test
+
+from learning.multi_env import MultiRobotEnv
+from tests.helpers import inline_scenario
+from warehouse_ops.layout import NEIGHBOURS
+from warehouse_ops.routing import local_view
+from warehouse_ops.scenario import load_scenario
+
+PAPER = "scenarios/paper/multi_agent.yaml"
+
+
+def test_parallel_api_on_the_paper_set_up_and_on_random_tasks():
+    parallel_api_test(MultiRobotEnv(load_scenario(PAPER)), num_cycles=300)
+    small = load_scenario("scenarios/demo.yaml", ["robots.count=4", "humans.count=2"])
+    env = MultiRobotEnv(small)
+    assert env.tasks == "random"
+    parallel_api_test(env, num_cycles=300)
+
+
+def test_the_eight_frames_are_the_symmetries_of_the_square():
+    assert len(local_view.FRAMES) == 8 and len(set(local_view.FRAMES)) == 8
+    opposite = {0: 1, 1: 0, 2: 3, 3: 2}
+    for p in local_view.FRAMES:  # a turn or mirror keeps opposite directions opposite
+        assert all(p[opposite[j]] == opposite[p[j]] for j in range(4))
+
+
+def test_a_turned_or_mirrored_view_is_the_same_state_and_its_action_turns_with_it():
+    free = np.ones((3, 3), bool)
+    free[0, 1] = False  # north of the centre is blocked
+    dist = np.array([[2, -1, 2], [3, 2, 1], [4, 3, 2]])  # the goal lies east: only east descends
+    cell, holder, humans = (1, 1), {(1, 2): "human-0"}, {"human-0"}
+    state, frame = local_view.encode(free, dist, holder, humans, local_view.near_cells(holder, humans), cell)
+    assert local_view.neighbour_codes(free, dist, holder, humans, set(), cell) == (0, 7, 1, 2)
+    # the same situation turned a quarter: blocked east, goal south, human west
+    free2 = np.ones((3, 3), bool)
+    free2[1, 2] = False
+    dist2 = np.array([[4, 3, 2], [3, 2, -1], [2, 1, 2]])
+    holder2 = {(0, 1): "human-0"}
+    state2, frame2 = local_view.encode(free2, dist2, holder2, humans, local_view.near_cells(holder2, humans), cell)
+    assert state2 == state
+    near1, near2 = local_view.near_cells(holder, humans), local_view.near_cells(holder2, humans)
+    codes1 = dict(zip(NEIGHBOURS, local_view.neighbour_codes(free, dist, holder, humans, near1, cell)))
+    codes2 = dict(zip(NEIGHBOURS, local_view.neighbour_codes(free2, dist2, holder2, humans, near2, cell)))
+    for action in range(4):  # canonical action j leads to the neighbour the canonical view lists j-th, in both
+        a, b = local_view.target(cell, action, frame), local_view.target(cell, action, frame2)
+        code = local_view.decode(state)[action]
+        assert codes1[(a[0] - 1, a[1] - 1)] == code == codes2[(b[0] - 1, b[1] - 1)]
+    assert local_view.target(cell, local_view.WAIT, frame) == cell
+
+
+CORRIDOR = "H.....P\n#######\n"
+
+
+def action_to(env: MultiRobotEnv, agent: str, cell) -> int:
+    """The canonical action that moves *agent* into the neighbouring *cell* (in its last observation's frame)."""
+    here = env.world.traffic.position[agent]
+    return next(a for a in range(4) if local_view.target(here, a, env._frames[agent]) == cell)
+
+
+def test_one_robot_as_a_timeline_wall_then_moves_then_the_goal():
+    sc = inline_scenario(CORRIDOR, robots={"count": 1}, humans={"count": 0})
+    env = MultiRobotEnv(sc, max_steps=20)
+    _, info = env.reset(seed=0)
+    assert env.tasks == "fixed" and info["robot-0"] == {"cell": (0, 0), "goal": (6, 0), "distance": 6}
+    log = []
+    for target in [(0, 1)] + [(x, 0) for x in range(1, 7)]:  # first into the wall below, then east
+        _, rew, term, trunc, info = env.step({"robot-0": action_to(env, "robot-0", target)})
+        log.append((info["robot-0"]["event"], info["robot-0"]["cell"], round(rew["robot-0"], 6)))
+    r = env.rewards
+    assert log == [("obstacle", (0, 0), round(r.step + r.collision, 6))] + \
+        [("move", (x, 0), round(r.step + r.progress, 6)) for x in range(1, 6)] + \
+        [("goal", (6, 0), round(r.step + r.progress + r.goal, 6))]
+    assert term == {"robot-0": True} and trunc == {"robot-0": False} and env.agents == []
+    assert env.collisions == {"robot-0": 1} and env.tick == 7
+
+
+def test_robots_act_in_turn_and_a_move_into_a_human_is_a_refused_collision():
+    sc = inline_scenario("H...H\n.....\n..P..\n.P...\n", robots={"count": 2}, humans={"count": 0})
+    env = MultiRobotEnv(sc, tasks="fixed")
+    env.reset(seed=0)
+    pos = env.world.traffic.position
+    # both want (2, 0): robot-0 acts first and takes it, robot-1 collides with it and stays
+    env.step({"robot-0": action_to(env, "robot-0", (1, 0)), "robot-1": action_to(env, "robot-1", (3, 0))})
+    _, _, _, _, info = env.step({"robot-0": action_to(env, "robot-0", (2, 0)),
+                                 "robot-1": action_to(env, "robot-1", (2, 0))})
+    assert pos["robot-0"] == (2, 0) and pos["robot-1"] == (3, 0)
+    assert (info["robot-0"]["event"], info["robot-1"]["event"]) == ("move", "robot")
+    env.world.traffic.place("human-9", (1, 0), human=True)
+    env._settle(env.tick * env.step_s)
+    env.observe("robot-0")
+    _, rew, _, _, info = env.step({"robot-0": action_to(env, "robot-0", (1, 0))})
+    assert info["robot-0"]["event"] == "human" and pos["robot-0"] == (2, 0)
+    assert env.collisions == {"robot-0": 1, "robot-1": 1}
+
+
+def test_fixed_tasks_need_a_station_per_robot():
+    sc = inline_scenario(CORRIDOR.replace("H.", "HH"), robots={"count": 2})
+    with pytest.raises(ValueError, match="outbound station per robot"):
+        MultiRobotEnv(sc, tasks="fixed")
+

@@ -1,0 +1,123 @@
+"""Safe save and load of per-robot Q-tables: ``tables.npz`` (the values) and ``policy.json`` (what they are).
+
+``tables.npz`` holds four arrays of equal length, one row per (table, state)
+that training visited: ``table`` (int32, which robot's table), ``state``
+(int32, a canonical state id of :mod:`.local_view`), ``q`` (float64,
+``[rows, n_actions]``) and ``visits`` (int64, updates per action). It is read
+with ``np.load(allow_pickle=False)``: no code runs from the file. ``policy.json``
+holds ``decision`` ("routing"), ``policy`` ("qtables"), ``version``, ``tables``
+(how many), ``encoding`` (:func:`.local_view.describe`), and what training
+chose (``args``, ``trained_on``). Any missing, corrupt or mismatching part is
+an :class:`~warehouse_ops.errors.InputError` naming the file (exit 2).
+"""
+from __future__ import annotations
+
+import json
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..errors import InputError
+from ..outputs import write_json
+from . import local_view
+
+TABLES, META = "tables.npz", "policy.json"
+ARRAYS = {"table": np.int32, "state": np.int32, "q": np.float64, "visits": np.int64}
+
+QTable = dict[int, np.ndarray]
+"""One robot's table: canonical state id -> Q-values, one per action"""
+
+
+def save_tables(folder: str | Path, tables: list[QTable], visits: list[QTable], meta: dict) -> None:
+    """Write ``tables.npz`` and ``policy.json`` (*meta* adds to the keys loading needs) into *folder*."""
+    folder = Path(folder)
+    rows = [(i, s) for i, t in enumerate(tables) for s in sorted(t)]
+    arrays = {
+        "table": np.array([i for i, _ in rows], np.int32),
+        "state": np.array([s for _, s in rows], np.int32),
+        "q": np.array([tables[i][s] for i, s in rows], np.float64).reshape(len(rows), local_view.N_ACTIONS),
+        "visits": np.array([visits[i][s] for i, s in rows], np.int64).reshape(len(rows), local_view.N_ACTIONS),
+    }
+    with open(folder / TABLES, "wb") as f:
+        np.savez(f, **arrays)
+    write_json(folder / META, {"decision": "routing", "policy": "qtables", "version": __version__,
+                               "tables": len(tables), "encoding": local_view.describe(), **meta})
+
+
+def read_meta(folder: str | Path) -> dict:
+    """``policy.json`` of a Q-tables folder, checked for the keys loading needs."""
+    path = Path(folder) / META
+    if not path.is_file():
+        raise InputError(f"{path}: missing (a qtables policy folder holds {TABLES} and {META}; "
+                         f"train one with 'warehouse-ops train multi')")
+    try:
+        meta = json.loads(path.read_text())
+    except (ValueError, UnicodeDecodeError):
+        raise InputError(f"{path}: not valid JSON (a corrupt or foreign file)") from None
+    if not isinstance(meta, dict):
+        raise InputError(f"{path}: expected a JSON object")
+    if meta.get("policy") != "qtables":
+        raise InputError(f"{path}: key policy: expected 'qtables', got {meta.get('policy')!r}")
+    n = meta.get("tables")
+    if type(n) is not int or n < 1:
+        raise InputError(f"{path}: key tables: expected a positive integer, got {n!r}")
+    encoding = meta.get("encoding")
+    want = local_view.describe()
+    if not isinstance(encoding, dict) or encoding.get("name") != want["name"]:
+        got = encoding.get("name") if isinstance(encoding, dict) else encoding
+        raise InputError(f"{path}: key encoding.name: this version reads {want['name']!r} tables, got {got!r}")
+    for key in ("n_states", "n_actions", "near_radius"):
+        if encoding.get(key) != want[key]:
+            raise InputError(f"{path}: key encoding.{key}: expected {want[key]!r}, got {encoding.get(key)!r}")
+    return meta
+
+
+def _arrays(path: Path) -> dict[str, np.ndarray]:
+    """The arrays of ``tables.npz``, each checked for its dtype kind and shape."""
+    if not path.is_file():
+        raise InputError(f"{path}: missing (the Q-values of the policy in {path.with_name(META)})")
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            arrays = {k: npz[k] for k in npz.files}
+    except (ValueError, OSError, zipfile.BadZipFile, EOFError, KeyError) as err:
+        reason = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise InputError(f"{path}: not a readable .npz file of Q-tables ({reason[:200]})") from None
+    missing = [k for k in ARRAYS if k not in arrays]
+    if missing:
+        raise InputError(f"{path}: missing arrays {', '.join(missing)} (expected {', '.join(ARRAYS)})")
+    rows = len(arrays["table"])
+    for key, dtype in ARRAYS.items():
+        a = arrays[key]
+        shape = (rows,) if key in ("table", "state") else (rows, local_view.N_ACTIONS)
+        if a.shape != shape or np.dtype(a.dtype).kind != np.dtype(dtype).kind:
+            raise InputError(f"{path}: array {key}: expected {np.dtype(dtype).name} of shape {shape}, "
+                             f"got {a.dtype} of shape {a.shape}")
+    return arrays
+
+
+def load_tables(folder: str | Path) -> tuple[list[QTable], list[QTable], dict]:
+    """The tables of a policy folder (one per trained robot), their visit counts and its ``policy.json``."""
+    folder = Path(folder)
+    meta = read_meta(folder)
+    path = folder / TABLES
+    a = _arrays(path)
+    n = meta["tables"]
+    table, state, q, visits = a["table"], a["state"], a["q"], a["visits"]
+    if len(table) and (table.min() < 0 or table.max() >= n):
+        raise InputError(f"{path}: array table: values must lie in 0..{n - 1} ({META} says {n} tables)")
+    bad = [int(s) for s in state if int(s) not in local_view.CANONICAL_STATES]
+    if bad:
+        raise InputError(f"{path}: array state: {bad[0]} is not a canonical state of {local_view.NAME}")
+    if not np.isfinite(q).all():
+        raise InputError(f"{path}: array q: holds NaN or infinite values")
+    if (visits < 0).any():
+        raise InputError(f"{path}: array visits: holds negative counts")
+    if len(set(zip(table.tolist(), state.tolist()))) < len(table):
+        raise InputError(f"{path}: a (table, state) pair is listed twice")
+    tables: list[QTable] = [{} for _ in range(n)]
+    counts: list[QTable] = [{} for _ in range(n)]
+    for i, s, row, seen in zip(table.tolist(), state.tolist(), q, visits):
+        tables[i][s], counts[i][s] = row.copy(), seen.copy()
+    return tables, counts, meta

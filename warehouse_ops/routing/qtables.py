@@ -1,0 +1,87 @@
+"""``qtables``: each robot moves by its own learned Q-table (the paper's Algorithm 3), one step per tick.
+
+The robots asking at one instant decide in turn, in the order they asked
+(as in training): each sees its :mod:`local view <.local_view>` with the
+moves already chosen by the robots before it, and takes the best action it
+tried there in training (:func:`best_action`).
+
+Robot ``robot-i`` uses table ``i mod n`` of the *n* trained tables, so a
+fleet larger than the trained one reuses them round robin (the view names no
+cell, goal or robot, so any table fits any robot). A state its table never
+visited is looked up in the next tables, i+1, i+2, ... mod n (counted in
+``borrowed``); a state no table visited means wait (counted in ``unseen``),
+and the step budget of :class:`~.stepwise.StepwiseRouter` hands a trip that
+does not arrive to ``astar``.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InputError
+from . import local_view
+from .base import register
+from .qtable_file import QTable, load_tables
+from .stepwise import Ask, StepwiseRouter
+
+
+def best_action(row: np.ndarray, tried: np.ndarray) -> int:
+    """The deployed choice: the best action tried in this state in training; waiting is always allowed.
+
+    Moves never tried in a state are not taken (their value is unknown, not
+    the table's initial 0); waiting is safe (nobody walks into a robot), so
+    it counts with its value, 0 if never tried. Ties: the first.
+    """
+    value = np.where(tried > 0, row, -np.inf)
+    value[local_view.WAIT] = row[local_view.WAIT]
+    return int(np.argmax(value))
+
+
+class GreedyTables:
+    """The deployed policy of *n* tables: ``robot-i`` acts from table i mod n, borrowing states it never saw."""
+
+    def __init__(self, tables: list[QTable], visits: list[QTable]):
+        self.best = [{s: best_action(q, v[s]) for s, q in t.items()} for t, v in zip(tables, visits)]
+        self.borrowed = 0
+        self.unseen = 0
+
+    def action(self, agent: str, state: int) -> int:
+        """*agent*'s action in *state*: from its table, else from the next table (i+1, ...) that saw it, else wait."""
+        _, _, number = agent.rpartition("-")
+        first = int(number) if number.isdigit() else 0
+        n = len(self.best)
+        for k in range(n):
+            action = self.best[(first + k) % n].get(state)
+            if action is not None:
+                self.borrowed += k > 0
+                return action
+        self.unseen += 1
+        return local_view.WAIT
+
+
+@register("qtables")
+class QTablesRouter(StepwiseRouter):
+    """Per-robot Q-tables over the local view; needs ``--policy DIR`` from ``train multi``."""
+
+    def __init__(self, layout, distances, policy_dir: str | None = None):
+        super().__init__(layout, distances, policy_dir)
+        if policy_dir is None:
+            raise InputError("routing qtables needs --policy DIR, a folder written by "
+                             "'warehouse-ops train multi'")
+        tables, visits, self.meta = load_tables(policy_dir)
+        self.policy = GreedyTables(tables, visits)
+
+    def choose(self, asks: list[Ask]) -> list:
+        """Each robot in turn: its table's action in its local view, seeing the moves chosen before it."""
+        view = dict(self.holder)
+        near = local_view.near_cells(view, self.humans)
+        free = self.layout.free
+        out = []
+        for ask in asks:
+            cell = ask.cell
+            state, frame = local_view.encode(free, self.distances.to(ask.goal), view, self.humans, near, cell)
+            nxt = local_view.target(cell, self.policy.action(ask.agent, state), frame)
+            if nxt != cell and self.layout.is_free(nxt) and nxt not in view:
+                del view[cell]
+                view[nxt] = ask.agent
+            out.append(nxt)
+        return out
