@@ -33,7 +33,7 @@ Tasks = Literal["auto", "fixed", "random"]
 class Rewards:
     """The reward of one robot for one tick (the paper gives none for its multi-agent model)."""
     goal: float = 1.0
-    """entering the goal cell (the robot's episode ends there; it stays on the cell)"""
+    """entering the goal cell (the end of a trip)"""
     collision: float = -1.0
     """a move into an obstacle, a robot or a human: refused, the robot stays (the paper: collisions cost reward)"""
     step: float = -0.04
@@ -48,11 +48,14 @@ class MultiRobotEnv(ParallelEnv):
     """The scenario's robots (the agents ``robot-0`` ...) drive to goals among its walking humans.
 
     * Tasks: ``fixed`` = the paper's set-up: robot i starts on its home and
-      drives to outbound station i (one destination per robot); ``random`` =
-      each episode, distinct random starts (homes, slot access and station
-      cells; lifelong mode: its start cells) and distinct random goals (slot
-      access and station cells; lifelong mode: its goal cells); ``auto`` =
-      fixed when every robot can have its own outbound station, else random.
+      drives to outbound station i (one destination per robot), where its
+      episode ends (terminated; it stays there, an obstacle to the others);
+      ``random`` = lifelong trips, as robots serve orders: distinct random
+      starts (homes, slot access and station cells; lifelong mode: its start
+      cells), and on reaching a goal at once a new random one (slot access
+      and station cells; lifelong mode: its goal cells; never another
+      robot's goal), until the step limit; ``auto`` = fixed when every robot
+      can have its own outbound station, else random.
     * Observation: the robot's canonical :mod:`local view
       <warehouse_ops.routing.local_view>`, ``Discrete(6561)``; actions:
       ``Discrete(5)``, relative to the view's orientation (4 moves, wait).
@@ -60,16 +63,17 @@ class MultiRobotEnv(ParallelEnv):
       made before it); a move into a wall, rack, robot or human is a
       collision (refused, penalised); then the humans walk until the next
       tick, by their SimPy processes (they never enter a taken cell).
-    * A robot's episode ends on its goal (terminated; it stays there, an
-      obstacle to the others); every robot still driving is truncated after
-      ``max_steps`` ticks (default: the simulator's step budget for the
-      longest trip, 3 x its shortest distance + 20).
+    * Every robot still driving is truncated after ``max_steps`` ticks
+      (default: the simulator's step budget for the longest first trip, 3 x
+      its shortest distance + 20).
+    * Trips: ``goals_reached``, and for the trips completed their moves
+      (``trip_moves``) and shortest lengths (``trip_shortest``), per robot.
 
     :meth:`observe`, :meth:`act` and :meth:`advance` are the pieces of
     :meth:`step`, for learners that act in turn (Algorithm 3).
     ``info``: ``cell``, ``goal``, ``distance`` (to the goal) and after a move
-    ``event`` (``move``, ``wait``, ``goal`` or a collision: ``obstacle``,
-    ``robot``, ``human``) and ``near_miss``.
+    ``event`` (``move``, ``wait``, ``goal`` (the end of a trip) or a
+    collision: ``obstacle``, ``robot``, ``human``) and ``near_miss``.
     """
 
     metadata = {"name": "warehouse_ops_multi_robot_v0", "render_modes": ["ansi"], "is_parallelizable": True}
@@ -126,20 +130,24 @@ class MultiRobotEnv(ParallelEnv):
             self._pools = starts, goals
         return self._pools
 
+    def _draw_goal(self, world: World, start: Cell, taken) -> Cell:
+        """A random reachable goal cell other than *start* and the *taken* ones."""
+        goals_pool = self._task_pools(world)[1]
+        while True:
+            goal = goals_pool[int(self._rng.integers(len(goals_pool)))]
+            if goal != start and goal not in taken and world.distances.distance(start, goal) > 0:
+                return goal
+
     def _draw_tasks(self, world: World) -> tuple[list[Cell], list[Cell]]:
-        """Start and goal cells of this episode's robots."""
+        """Start and first goal cells of this episode's robots."""
         n = len(self.possible_agents)
         if self.tasks == "fixed":
             return list(world.homes[:n]), self._destinations[:n]
-        starts_pool, goals_pool = self._task_pools(world)
+        starts_pool = self._task_pools(world)[0]
         starts = [starts_pool[i] for i in self._rng.choice(len(starts_pool), n, replace=False)]
         goals: list[Cell] = []
         for start in starts:
-            while True:
-                goal = goals_pool[int(self._rng.integers(len(goals_pool)))]
-                if goal != start and goal not in goals and world.distances.distance(start, goal) > 0:
-                    goals.append(goal)
-                    break
+            goals.append(self._draw_goal(world, start, goals))
         return starts, goals
 
     def reset(self, seed: int | None = None, options: dict | None = None):
@@ -159,6 +167,11 @@ class MultiRobotEnv(ParallelEnv):
         self.shortest = {a: world.distances.distance(self.start[a], self.goal[a]) for a in self.agents}
         self.max_steps = self.max_steps_setting or (
             StepwiseRouter.budget_factor * max(self.shortest.values()) + StepwiseRouter.budget_slack)
+        self.goals_reached = dict.fromkeys(self.agents, 0)
+        self.trip_moves = dict.fromkeys(self.agents, 0)
+        self.trip_shortest = dict.fromkeys(self.agents, 0)
+        self._moves = dict.fromkeys(self.agents, 0)
+        self._trip_length = dict(self.shortest)
         self.tick = 0
         self.step_s = 1.0 / self.scenario.robots.speed
         self._settle(0.0)
@@ -217,9 +230,24 @@ class MultiRobotEnv(ParallelEnv):
             reward += r.near_miss
             self.near_misses[agent] += 1
         self._was_near[agent] = self._is_near(agent)
+        self._moves[agent] += event in ("move", "goal")
         if event == "goal":
             reward += r.goal
-        return reward, event == "goal", self._info(agent, event=event, near_miss=near_miss)
+            self._trip_done(agent)
+        info = self._info(agent, event=event, near_miss=near_miss)
+        return reward, event == "goal" and self.tasks == "fixed", info
+
+    def _trip_done(self, agent: str) -> None:
+        """Count the trip; with random tasks, the next goal at once."""
+        self.goals_reached[agent] += 1
+        self.trip_moves[agent] += self._moves[agent]
+        self.trip_shortest[agent] += self._trip_length[agent]
+        if self.tasks == "random":
+            cell = self.world.traffic.position[agent]
+            others = {g for a, g in self.goal.items() if a != agent}
+            self.goal[agent] = self._draw_goal(self.world, cell, others)
+            self._moves[agent] = 0
+            self._trip_length[agent] = self.world.distances.distance(cell, self.goal[agent])
 
     def advance(self, finished: set[str]) -> dict[str, bool]:
         """End the tick: the humans walk to the next one; drop *finished* agents; truncations of the others."""

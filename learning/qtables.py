@@ -14,7 +14,7 @@ at 0.03 and falls by 0.002 per episode down to 0.001, i.e.
 visited to their Q-values (a sparse table).
 
     from learning.qtables import Args, train
-    tables, visits, curves = train(Args(seed=3), MultiRobotEnv(scenario))
+    tables, curves = train(Args(seed=3), MultiRobotEnv(scenario))
 """
 from __future__ import annotations
 
@@ -106,30 +106,31 @@ def make_env(args: Args, scenario, layout) -> MultiRobotEnv:
                          rewards=args.rewards())
 
 
-def run_episode(env: MultiRobotEnv, tables: list[QTable], visits: list[QTable], seed: int | None = None,
+def run_episode(env: MultiRobotEnv, tables: list[QTable], seed: int | None = None,
                 learn: tuple[Args, float, list[float], np.random.Generator] | None = None,
                 trace: dict | None = None) -> dict:
     """One episode, every robot in turn; with *learn* = (args, alpha, epsilons, rng) it explores and updates.
 
-    *trace*, if given, receives each robot's cells, one per tick until it arrived.
-    Returns the episode's row: per robot reward and win (reached its goal
-    within the step limit; collisions only cost reward, as in the paper), and
-    in total steps, moves, collisions, near misses, the mean squared TD error.
+    *trace*, if given, receives per robot its ``cells`` (one per tick it drove) and ``goals`` (in turn).
+    Returns the episode's row: per robot reward and win (reached its (first)
+    goal within the step limit; collisions only cost reward, as in the
+    paper), and in total goals reached, steps, moves, the moves and shortest
+    length of the completed trips, collisions, near misses, the mean squared
+    TD error.
     """
     env.reset(seed=seed)
     agents = list(env.possible_agents)
     reward = dict.fromkeys(agents, 0.0)
-    moves = dict.fromkeys(agents, 0)
-    reached = dict.fromkeys(agents, False)
+    moves = 0
     tds: list[float] = []
-    policy = GreedyTables(tables, visits) if learn is None else None
+    policy = GreedyTables(tables) if learn is None else None
     if trace is not None:
-        trace.update({a: [env.start[a]] for a in agents})
+        trace.update({a: {"cells": [env.start[a]], "goals": [env.goal[a]]} for a in agents})
     while env.agents:
         finished = set()
         for agent in list(env.agents):
             i = agents.index(agent) % len(tables)
-            table, tried = tables[i], visits[i]
+            table = tables[i]
             state = int(env.observe(agent))
             if learn is None:
                 action = policy.action(agent, state)
@@ -138,29 +139,31 @@ def run_episode(env: MultiRobotEnv, tables: list[QTable], visits: list[QTable], 
                 if rng.random() < epsilons[i]:
                     action = int(rng.integers(local_view.N_ACTIONS))
                 else:
-                    action = greedy(table.get(state), rng)
+                    action = greedy(table.q.get(state), rng)
                 epsilons[i] = max(args.end_e, epsilons[i] * args.epsilon_decay)
             r, terminated, info = env.act(agent, action)
+            arrived = info["event"] == "goal"  # the end of a trip: the target is r alone
             if learn is not None:
-                row = table.setdefault(state, np.zeros(local_view.N_ACTIONS))
-                tried.setdefault(state, np.zeros(local_view.N_ACTIONS, np.int64))[action] += 1
-                next_row = None if terminated else table.get(int(env.observe(agent)),
-                                                             np.zeros(local_view.N_ACTIONS))
+                row = table.add(state)
+                next_row = None if arrived else table.q.get(int(env.observe(agent)), np.zeros(local_view.N_ACTIONS))
                 tds.append(q_update(row, action, r, next_row, alpha, args.gamma))
+                table.count(state, action, alpha)
             reward[agent] += r
+            moves += info["event"] in ("move", "goal")
             if trace is not None:
-                trace[agent].append(info["cell"])
-            moves[agent] += info["event"] in ("move", "goal")
+                trace[agent]["cells"].append(info["cell"])
+                if arrived and not terminated:
+                    trace[agent]["goals"].append(info["goal"])
             if terminated:
-                reached[agent] = True
                 finished.add(agent)
         env.advance(finished)
+    won = {a: env.goals_reached[a] > 0 for a in agents}
     return {"reward": sum(reward.values()), "loss": float(np.mean(np.square(tds))) if tds else float("nan"),
-            "win": all(reached.values()), "wins": sum(reached.values()), "steps": env.tick,
-            "shortest": max(env.shortest.values()), "moves": sum(moves.values()),
-            "shortest_total": sum(env.shortest.values()), "collisions": sum(env.collisions.values()),
-            "near_misses": sum(env.near_misses.values()),
-            **{f"win_{a}": reached[a] for a in agents}, **{f"reward_{a}": reward[a] for a in agents}}
+            "win": all(won.values()), "wins": sum(won.values()), "goals": sum(env.goals_reached.values()),
+            "steps": env.tick, "shortest": max(env.shortest.values()), "moves": moves,
+            "trip_moves": sum(env.trip_moves.values()), "trip_shortest": sum(env.trip_shortest.values()),
+            "collisions": sum(env.collisions.values()), "near_misses": sum(env.near_misses.values()),
+            **{f"win_{a}": won[a] for a in agents}, **{f"reward_{a}": reward[a] for a in agents}}
 
 
 def streams(args: Args) -> tuple[int, np.random.SeedSequence, int]:
@@ -169,13 +172,12 @@ def streams(args: Args) -> tuple[int, np.random.SeedSequence, int]:
     return int(env_ss.generate_state(1)[0]), explore_ss, int(test_ss.generate_state(1)[0])
 
 
-def train(args: Args, env: MultiRobotEnv, progress: bool = False) -> tuple[list[QTable], list[QTable], pd.DataFrame]:
-    """Train one table per robot on *env*; returns the tables, their visit counts and one row per episode."""
+def train(args: Args, env: MultiRobotEnv, progress: bool = False) -> tuple[list[QTable], pd.DataFrame]:
+    """Train one table per robot on *env*; returns the tables and one row per episode."""
     env_seed, explore_ss, _ = streams(args)
     rng = np.random.default_rng(explore_ss)
     n = len(env.possible_agents)
-    tables: list[QTable] = [{} for _ in range(n)]
-    visits: list[QTable] = [{} for _ in range(n)]
+    tables = [QTable() for _ in range(n)]
     epsilons = [args.start_e] * n
     rows = []
     bar = None
@@ -184,21 +186,20 @@ def train(args: Args, env: MultiRobotEnv, progress: bool = False) -> tuple[list[
         bar = tqdm(total=args.episodes, unit="episode", file=sys.stderr, leave=False)
     for episode in range(1, args.episodes + 1):
         alpha = alpha_at(args, episode)
-        row = run_episode(env, tables, visits, env_seed if episode == 1 else None, (args, alpha, epsilons, rng))
+        row = run_episode(env, tables, env_seed if episode == 1 else None, (args, alpha, epsilons, rng))
         rows.append({"episode": episode, **row, "epsilon": float(np.mean(epsilons)), "alpha": alpha,
-                     "states": sum(len(t) for t in tables)})
+                     "states": sum(len(t.q) for t in tables)})
         if bar is not None:
             bar.update(1)
     if bar is not None:
         bar.close()
-    return tables, visits, curves_frame(rows, list(env.possible_agents), args.ma_window)
+    return tables, curves_frame(rows, list(env.possible_agents), args.ma_window)
 
 
-def evaluate(tables: list[QTable], visits: list[QTable], env: MultiRobotEnv, episodes: int,
-             seed: int) -> tuple[pd.DataFrame, dict]:
+def evaluate(tables: list[QTable], env: MultiRobotEnv, episodes: int, seed: int) -> tuple[pd.DataFrame, dict]:
     """Greedy test episodes (the deployed policy, no updates) at seeds seed, seed + 1, ...; the first one's paths."""
     paths: dict = {}
-    rows = [{"episode": k + 1, **run_episode(env, tables, visits, seed + k, trace=paths if k == 0 else None)}
+    rows = [{"episode": k + 1, **run_episode(env, tables, seed + k, trace=paths if k == 0 else None)}
             for k in range(episodes)]
     return pd.DataFrame(rows), paths
 

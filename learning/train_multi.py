@@ -60,17 +60,17 @@ def train_multi(scenario, layout: Layout, folder: Path, episodes: int | None = N
     except ValueError as err:
         raise InputError(str(err)) from None
     started = time.perf_counter()
-    tables, visits, curves = train(args, env, progress=progress)
+    tables, curves = train(args, env, progress=progress)
     wall = time.perf_counter() - started
-    test, paths = evaluate(tables, visits, env, args.evaluate_episodes, streams(args)[2])
-    goals = dict(env.goal)
+    test, paths = evaluate(tables, env, args.evaluate_episodes, streams(args)[2])
     robots = list(env.possible_agents)
     result = MultiTraining(args, curves, test, env.tasks, wall)
 
-    test_facts = {"episodes": len(test), "trips": len(test) * len(robots), "reached": int(test["wins"].sum()),
-                  "collisions": int(test["collisions"].sum()), "moves": int(test["moves"].sum()),
-                  "shortest": int(test["shortest_total"].sum())}
-    save_tables(folder, tables, visits, {
+    test_facts = {"episodes": len(test), "robots_arrived": int(test["wins"].sum()),
+                  "robot_episodes": len(test) * len(robots), "trips": int(test["goals"].sum()),
+                  "trip_moves": int(test["trip_moves"].sum()), "trip_shortest": int(test["trip_shortest"].sum()),
+                  "collisions": int(test["collisions"].sum()), "near_misses": int(test["near_misses"].sum())}
+    save_tables(folder, tables, {
         "args": asdict(args),
         "trained_on": {"scenario": scenario.name, "robots": len(robots), "humans": scenario.humans.count,
                        "tasks": env.tasks, "width": layout.width, "height": layout.height},
@@ -84,8 +84,7 @@ def train_multi(scenario, layout: Layout, folder: Path, episodes: int | None = N
             "steps": int(curves["steps"].sum()), "states": int(curves["states"].iloc[-1]), "wall_time_s": wall,
             "version": __version__, "last_win_share": float(last["wins"].sum() / (len(last) * len(robots))),
             **{f"test_{k}": v for k, v in test_facts.items()}}
-    write_multi_training_report(folder / "report.html", curves, test, layout.free, paths, goals, robots, meta,
-                                asdict(args))
+    write_multi_training_report(folder / "report.html", curves, test, layout.free, paths, robots, meta, asdict(args))
     return result
 
 
@@ -95,9 +94,10 @@ def summary(name: str, result: MultiTraining) -> str:
     robots = sum(col.startswith("win_robot-") for col in c.columns)
     window = result.args.ma_window
     first, last = c.head(window), c.tail(window)
+    trips = f"{int(t['trip_moves'].sum())} moves for {int(t['trip_shortest'].sum())} cells of shortest paths"
     return (f"{name}: {len(c)} episodes ({result.tasks} tasks, {robots} robots); win rate Rate(k) "
             f"{c['win_rate'].iloc[-1]:.2f}, last {window} episodes {last['wins'].sum() / (len(last) * robots):.0%} "
-            f"of goals reached; steps {first['steps'].mean():.1f} -> {last['steps'].mean():.1f} (least needed "
-            f"{last['shortest'].mean():.1f}); greedy test: {int(t['wins'].sum())} of {len(t) * robots} trips, "
-            f"{int(t['collisions'].sum())} collisions, {int(t['moves'].sum())} moves for "
-            f"{int(t['shortest_total'].sum())} shortest; {result.wall_time_s:.1f} s wall")
+            f"of robots arrived, {last['goals'].mean():.1f} goals per episode; steps {first['steps'].mean():.1f} -> "
+            f"{last['steps'].mean():.1f} (least needed {last['shortest'].mean():.1f}); greedy test: "
+            f"{int(t['wins'].sum())} of {len(t) * robots} robots arrived, {int(t['goals'].sum())} trips in "
+            f"{trips}, {int(t['collisions'].sum())} collisions; {result.wall_time_s:.1f} s wall")

@@ -17,6 +17,7 @@ from tests.helpers import bad_input, run_cli
 from warehouse_ops.distances import DistanceMaps
 from warehouse_ops.invariants import check_log
 from warehouse_ops.routing import local_view
+from warehouse_ops.routing.qtable_file import QTable
 from warehouse_ops.routing.qtables import GreedyTables, QTablesRouter, best_action
 from warehouse_ops.routing.stepwise import Ask
 from warehouse_ops.scenario import load_scenario
@@ -41,13 +42,30 @@ def test_alpha_starts_at_003_falls_by_0002_per_episode_to_0001():
     assert got == pytest.approx([0.03, 0.028, 0.026, 0.012, 0.002, 0.001, 0.001, 0.001])
 
 
-def test_the_deployed_choice_takes_only_tried_moves_and_may_always_wait():
-    row = np.array([0.0, -0.3, 0.2, 0.9, -0.5])
-    assert best_action(row, np.array([0, 1, 1, 0, 1])) == 2  # 0.9 and 0.0 were never tried
-    assert best_action(row, np.array([0, 1, 0, 0, 1])) == 1  # -0.3 beats waiting's -0.5
-    assert best_action(row, np.array([0, 0, 0, 0, 1])) == 4  # no move tried: wait
-    assert best_action(np.array([0.0, -0.3, 0.0, 0.0, 0.0]), np.array([0, 1, 0, 0, 0])) == 4  # untried wait = 0
-    policy = GreedyTables([{7: row}, {}], [{7: np.array([0, 1, 1, 0, 1])}, {}])
+def test_the_weight_makes_q_over_weight_the_mean_target():
+    table = QTable()
+    row = table.add(3)
+    for alpha, target in ((0.03, -1.0), (0.028, -1.0), (0.001, -1.0)):
+        q_update(row, 2, target, None, alpha, 0.9)
+        table.count(3, 2, alpha)
+    # Q = -(1 - 0.97 * 0.972 * 0.999) = -0.058135..., the weight the same with target 1: Q / weight = -1
+    assert row[2] == pytest.approx(-(1 - 0.97 * 0.972 * 0.999))
+    assert table.weight[3][2] == pytest.approx(1 - 0.97 * 0.972 * 0.999) and table.visits[3].tolist() == [0, 0, 3, 0, 0]
+    assert row[2] / table.weight[3][2] == pytest.approx(-1.0)
+
+
+def test_the_deployed_choice_ranks_tried_actions_by_mean_target_and_may_always_wait():
+    q = np.array([0.0, -0.03, 0.02, 0.09, -0.004])
+    weight = np.array([0.0, 0.03, 0.1, 0.0, 0.1])  # means: -, -1.0, 0.2, -, -0.04
+    assert best_action(q, weight) == 2  # 0.09 was never tried
+    assert best_action(q, np.array([0.0, 0.03, 0.0, 0.0, 0.1])) == 4  # waiting (-0.04) beats -1.0
+    # raw Q would prefer the collision tried once (-0.03) to the wait tried often (-0.035); the mean does not
+    assert best_action(np.array([0.0, -0.03, 0, 0, -0.035]), np.array([0.0, 0.03, 0, 0, 0.875])) == 4
+    assert best_action(np.array([0.0, -0.03, 0, 0, 0]), np.array([0.0, 0.03, 0, 0, 0])) == 4  # untried wait = 0
+    table = QTable()
+    table.add(7)[:] = q
+    table.weight[7][:] = weight
+    policy = GreedyTables([table, QTable()])
     assert policy.action("robot-0", 7) == 2 and policy.action("robot-3", 7) == 2  # robot-3 uses table 1, borrows
     assert policy.action("robot-1", 8) == local_view.WAIT and (policy.borrowed, policy.unseen) == (1, 1)
 
@@ -62,13 +80,13 @@ def test_smoke_training_learns_on_the_paper_set_up(paper):
     scenario, layout = paper
     args = Args(seed=3, episodes=40)
     env = make_env(args, scenario, layout)
-    tables, visits, curves = train(args, env)
+    tables, curves = train(args, env)
     first, last = curves.head(10), curves.tail(10)
     assert last["wins"].mean() > first["wins"].mean() and last["wins"].mean() >= 1.8  # of 2 robots
     assert last["steps"].mean() < 0.75 * first["steps"].mean()
     assert last["collisions"].mean() < first["collisions"].mean()
-    trained, _ = evaluate(tables, visits, env, 4, 99)
-    empty, _ = evaluate([{}, {}], [{}, {}], env, 4, 99)  # no table: every robot waits
+    trained, _ = evaluate(tables, env, 4, 99)
+    empty, _ = evaluate([QTable(), QTable()], env, 4, 99)  # no table: every robot waits
     assert trained["wins"].sum() >= 6 and empty["wins"].sum() == 0
     assert trained["collisions"].sum() == 0  # the deployed policy takes no move it never tried
 
@@ -78,11 +96,11 @@ def test_training_is_deterministic_at_a_seed(paper):
     args = Args(seed=5, episodes=15)
     a = train(args, make_env(args, scenario, layout))
     b = train(args, make_env(args, scenario, layout))
-    pd.testing.assert_frame_equal(a[2], b[2])
-    assert all(a[0][i].keys() == b[0][i].keys() and all(np.array_equal(a[0][i][s], b[0][i][s]) for s in a[0][i])
-               for i in range(2))
+    pd.testing.assert_frame_equal(a[1], b[1])
+    for ta, tb in zip(a[0], b[0]):
+        assert ta.q.keys() == tb.q.keys() and all(np.array_equal(ta.q[s], tb.q[s]) for s in ta.q)
     c = train(replace(args, seed=6), make_env(args, scenario, layout))
-    assert not a[2]["steps"].equals(c[2]["steps"])
+    assert not a[1]["steps"].equals(c[1]["steps"])
 
 
 @pytest.fixture(scope="module")
@@ -186,6 +204,7 @@ BAD_TABLES = [
     ("no q", lambda f: _rewrite_npz(f, q=None), "missing arrays q"),
     ("short q", lambda f: _rewrite_npz(f, q=np.zeros((1, 5))), "array q: expected"),
     ("nan", lambda f: _rewrite_npz(f, q=np.full(np.load(f / "tables.npz")["q"].shape, np.nan)), "NaN"),
+    ("bad weight", lambda f: _rewrite_npz(f, weight=np.full(np.load(f / "tables.npz")["q"].shape, 2.0)), "weights"),
     ("bad state", lambda f: _rewrite_npz(f, state=np.full(np.load(f / "tables.npz")["state"].shape, 5832, np.int32)),
      "not a canonical state"),
     ("bad table", lambda f: _rewrite_npz(f, table=np.full(np.load(f / "tables.npz")["table"].shape, 7, np.int32)),

@@ -17,7 +17,6 @@ from markupsafe import Markup
 from .figures import BLOCKED, _layout
 from .html import figure_html, render_html, write_html_atomic
 
-Cell = tuple[int, int]
 ROBOT_COLOURS = ("#1f77b4", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#7f7f7f")
 MAX_ROBOT_LINES = 8
 
@@ -59,19 +58,32 @@ def collisions_figure(curves: pd.DataFrame) -> go.Figure:
     return _layout(fig, xaxis_title="episode", yaxis_title="per episode", yaxis_rangemode="tozero")
 
 
-def paths_figure(free: np.ndarray, paths: dict[str, list[Cell]], goals: dict[str, Cell]) -> go.Figure:
-    """The map (blocked cells grey, (0, 0) top-left) with each robot's cells in a test episode and its goal."""
+def trips_figure(curves: pd.DataFrame) -> go.Figure:
+    """Moves per cell of shortest path on the trips completed in each episode (1 = every trip on a shortest path)."""
+    ratio = curves["trip_moves"] / curves["trip_shortest"].where(curves["trip_shortest"] > 0)
+    fig = go.Figure([go.Scatter(x=curves["episode"], y=ratio, mode="lines", name="moves / shortest",
+                                line=dict(color="#9467bd", width=1.5)),
+                     go.Scatter(x=curves["episode"], y=curves["goals"], mode="lines", name="trips completed",
+                                yaxis="y2", line=dict(color="#7f7f7f", width=1, dash="dot"))])
+    return _layout(fig, xaxis_title="episode", yaxis_title="moves per cell of shortest path",
+                   yaxis_rangemode="tozero", yaxis2=dict(title="trips", overlaying="y", side="right",
+                                                         rangemode="tozero", showgrid=False))
+
+
+def paths_figure(free: np.ndarray, paths: dict[str, dict]) -> go.Figure:
+    """The map (blocked cells grey, (0, 0) top-left) with each robot's cells in a test episode and its goals (stars)."""
     h, w = free.shape
     fig = go.Figure(go.Heatmap(z=np.where(free, 1.0, 0.0), colorscale=[[0, BLOCKED], [1, "#ffffff"]], zmin=0,
                                zmax=1, showscale=False, hoverinfo="skip", xgap=1, ygap=1))
-    for i, (robot, path) in enumerate(list(paths.items())[:MAX_ROBOT_LINES]):
+    for i, (robot, trace) in enumerate(list(paths.items())[:MAX_ROBOT_LINES]):
         colour = ROBOT_COLOURS[i % len(ROBOT_COLOURS)]
-        fig.add_trace(go.Scatter(x=[c[0] for c in path], y=[c[1] for c in path], mode="lines+markers",
-                                 name=f"{robot} ({len(path) - 1} ticks)", line=dict(color=colour, width=3),
+        cells, goals = trace["cells"], trace["goals"]
+        fig.add_trace(go.Scatter(x=[c[0] for c in cells], y=[c[1] for c in cells], mode="lines+markers",
+                                 name=f"{robot} ({len(cells) - 1} ticks)", line=dict(color=colour, width=3),
                                  marker=dict(size=6), hovertemplate="x=%{x}, y=%{y}<extra>tick %{pointNumber}</extra>"))
-        gx, gy = goals[robot]
-        fig.add_trace(go.Scatter(x=[gx], y=[gy], mode="markers", name=f"{robot} goal", showlegend=False,
-                                 marker=dict(size=18, color=colour, symbol="star", line=dict(color="#222", width=1))))
+        fig.add_trace(go.Scatter(x=[g[0] for g in goals], y=[g[1] for g in goals], mode="markers",
+                                 name=f"{robot} goals", showlegend=False,
+                                 marker=dict(size=16, color=colour, symbol="star", line=dict(color="#222", width=1))))
     height = int(min(800, max(320, 80 + 560 * h / max(w, 1))))
     fig = _layout(fig, height=height)
     fig.update_xaxes(title="x", range=[-0.5, w - 0.5], constrain="domain", showgrid=False, zeroline=False)
@@ -81,17 +93,18 @@ def paths_figure(free: np.ndarray, paths: dict[str, list[Cell]], goals: dict[str
 
 
 def write_multi_training_report(path: str | Path, curves: pd.DataFrame, test: pd.DataFrame, free: np.ndarray,
-                                paths: dict[str, list[Cell]], goals: dict[str, Cell], robots: list[str],
-                                meta: dict, args: dict) -> Path:
+                                paths: dict[str, dict], robots: list[str], meta: dict, args: dict) -> Path:
     """Render ``multi_training.html`` (facts, figures, the test episodes, the Args table) and write it atomically."""
     window = int(args.get("ma_window", 10))
     figures: dict[str, Markup] = {
         "win_rate": figure_html(win_rate_figure(curves, robots, window)),
         "steps": figure_html(steps_figure(curves, window)),
         "collisions": figure_html(collisions_figure(curves)),
-        "paths": figure_html(paths_figure(free, paths, goals)),
+        "paths": figure_html(paths_figure(free, paths)),
+        "trips": figure_html(trips_figure(curves)),
     }
-    columns = ["episode", "wins", "steps", "shortest", "moves", "shortest_total", "collisions", "near_misses"]
+    columns = ["episode", "wins", "goals", "steps", "shortest", "trip_moves", "trip_shortest", "collisions",
+               "near_misses"]
     text = render_html("multi_training.html", meta=meta, args=args, figures=figures, window=window,
                        robots=len(robots), shown=min(len(robots), MAX_ROBOT_LINES),
                        test_rows=test[columns].to_dict("records"))

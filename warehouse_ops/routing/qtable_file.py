@@ -1,9 +1,10 @@
 """Safe save and load of per-robot Q-tables: ``tables.npz`` (the values) and ``policy.json`` (what they are).
 
-``tables.npz`` holds four arrays of equal length, one row per (table, state)
+``tables.npz`` holds five arrays of equal length, one row per (table, state)
 that training visited: ``table`` (int32, which robot's table), ``state``
-(int32, a canonical state id of :mod:`.local_view`), ``q`` (float64,
-``[rows, n_actions]``) and ``visits`` (int64, updates per action). It is read
+(int32, a canonical state id of :mod:`.local_view`) and, ``[rows, n_actions]``,
+``q`` (float64, the Q-values), ``visits`` (int64, updates per action) and
+``weight`` (float64, see :class:`QTable`). It is read
 with ``np.load(allow_pickle=False)``: no code runs from the file. ``policy.json``
 holds ``decision`` ("routing"), ``policy`` ("qtables"), ``version``, ``tables``
 (how many), ``encoding`` (:func:`.local_view.describe`), and what training
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import json
 import zipfile
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -24,22 +26,42 @@ from ..outputs import write_json
 from . import local_view
 
 TABLES, META = "tables.npz", "policy.json"
-ARRAYS = {"table": np.int32, "state": np.int32, "q": np.float64, "visits": np.int64}
-
-QTable = dict[int, np.ndarray]
-"""One robot's table: canonical state id -> Q-values, one per action"""
+ARRAYS = {"table": np.int32, "state": np.int32, "q": np.float64, "visits": np.int64, "weight": np.float64}
+PER_ACTION = ("q", "visits", "weight")
 
 
-def save_tables(folder: str | Path, tables: list[QTable], visits: list[QTable], meta: dict) -> None:
+@dataclass
+class QTable:
+    """One robot's sparse table: for each state it visited, three numbers per action."""
+    q: dict[int, np.ndarray] = field(default_factory=dict)
+    """Q-values (0 until updated)"""
+    visits: dict[int, np.ndarray] = field(default_factory=dict)
+    """updates"""
+    weight: dict[int, np.ndarray] = field(default_factory=dict)
+    """1 - prod(1 - alpha) over the updates: the value a Q-value starting at 0 reaches when every target is 1, so
+    Q / weight is the alpha-weighted mean of the targets seen (Q itself shrinks towards 0 while alpha is small)"""
+
+    def add(self, state: int) -> np.ndarray:
+        """The Q-values of *state*, new rows (zeros) if it was never visited."""
+        if state not in self.q:
+            n = local_view.N_ACTIONS
+            self.q[state], self.visits[state], self.weight[state] = np.zeros(n), np.zeros(n, np.int64), np.zeros(n)
+        return self.q[state]
+
+    def count(self, state: int, action: int, alpha: float) -> None:
+        """Record one update of (*state*, *action*) with update factor *alpha*."""
+        self.visits[state][action] += 1
+        self.weight[state][action] += alpha * (1.0 - self.weight[state][action])
+
+
+def save_tables(folder: str | Path, tables: list[QTable], meta: dict) -> None:
     """Write ``tables.npz`` and ``policy.json`` (*meta* adds to the keys loading needs) into *folder*."""
     folder = Path(folder)
-    rows = [(i, s) for i, t in enumerate(tables) for s in sorted(t)]
-    arrays = {
-        "table": np.array([i for i, _ in rows], np.int32),
-        "state": np.array([s for _, s in rows], np.int32),
-        "q": np.array([tables[i][s] for i, s in rows], np.float64).reshape(len(rows), local_view.N_ACTIONS),
-        "visits": np.array([visits[i][s] for i, s in rows], np.int64).reshape(len(rows), local_view.N_ACTIONS),
-    }
+    rows = [(i, s) for i, t in enumerate(tables) for s in sorted(t.q)]
+    arrays = {"table": np.array([i for i, _ in rows], np.int32), "state": np.array([s for _, s in rows], np.int32)}
+    for key in PER_ACTION:
+        arrays[key] = np.array([getattr(tables[i], key)[s] for i, s in rows],
+                               ARRAYS[key]).reshape(len(rows), local_view.N_ACTIONS)
     with open(folder / TABLES, "wb") as f:
         np.savez(f, **arrays)
     write_json(folder / META, {"decision": "routing", "policy": "qtables", "version": __version__,
@@ -97,27 +119,28 @@ def _arrays(path: Path) -> dict[str, np.ndarray]:
     return arrays
 
 
-def load_tables(folder: str | Path) -> tuple[list[QTable], list[QTable], dict]:
-    """The tables of a policy folder (one per trained robot), their visit counts and its ``policy.json``."""
+def load_tables(folder: str | Path) -> tuple[list[QTable], dict]:
+    """The tables of a policy folder (one per trained robot) and its ``policy.json``."""
     folder = Path(folder)
     meta = read_meta(folder)
     path = folder / TABLES
     a = _arrays(path)
     n = meta["tables"]
-    table, state, q, visits = a["table"], a["state"], a["q"], a["visits"]
+    table, state, q, visits, weight = a["table"], a["state"], a["q"], a["visits"], a["weight"]
     if len(table) and (table.min() < 0 or table.max() >= n):
         raise InputError(f"{path}: array table: values must lie in 0..{n - 1} ({META} says {n} tables)")
     bad = [int(s) for s in state if int(s) not in local_view.CANONICAL_STATES]
     if bad:
         raise InputError(f"{path}: array state: {bad[0]} is not a canonical state of {local_view.NAME}")
-    if not np.isfinite(q).all():
-        raise InputError(f"{path}: array q: holds NaN or infinite values")
-    if (visits < 0).any():
-        raise InputError(f"{path}: array visits: holds negative counts")
+    if not (np.isfinite(q).all() and np.isfinite(weight).all()):
+        raise InputError(f"{path}: arrays q and weight: hold NaN or infinite values")
+    if (visits < 0).any() or (weight < 0).any() or (weight > 1).any() or ((visits > 0) != (weight > 0)).any():
+        raise InputError(f"{path}: arrays visits and weight: counts must be >= 0, weights within 0..1 and "
+                         f"positive exactly where an action was visited")
     if len(set(zip(table.tolist(), state.tolist()))) < len(table):
         raise InputError(f"{path}: a (table, state) pair is listed twice")
-    tables: list[QTable] = [{} for _ in range(n)]
-    counts: list[QTable] = [{} for _ in range(n)]
-    for i, s, row, seen in zip(table.tolist(), state.tolist(), q, visits):
-        tables[i][s], counts[i][s] = row.copy(), seen.copy()
-    return tables, counts, meta
+    tables = [QTable() for _ in range(n)]
+    for k, (i, s) in enumerate(zip(table.tolist(), state.tolist())):
+        for key in PER_ACTION:
+            getattr(tables[i], key)[s] = a[key][k].copy()
+    return tables, meta

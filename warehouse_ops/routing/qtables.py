@@ -3,7 +3,7 @@
 The robots asking at one instant decide in turn, in the order they asked
 (as in training): each sees its :mod:`local view <.local_view>` with the
 moves already chosen by the robots before it, and takes the best action it
-tried there in training (:func:`best_action`).
+tried there in training, by its mean target (:func:`best_action`).
 
 Robot ``robot-i`` uses table ``i mod n`` of the *n* trained tables, so a
 fleet larger than the trained one reuses them round robin (the view names no
@@ -24,23 +24,29 @@ from .qtable_file import QTable, load_tables
 from .stepwise import Ask, StepwiseRouter
 
 
-def best_action(row: np.ndarray, tried: np.ndarray) -> int:
-    """The deployed choice: the best action tried in this state in training; waiting is always allowed.
+def best_action(q: np.ndarray, weight: np.ndarray) -> int:
+    """The deployed choice: the best action tried in this state in training, by its mean target; waiting is allowed.
 
-    Moves never tried in a state are not taken (their value is unknown, not
-    the table's initial 0); waiting is safe (nobody walks into a robot), so
-    it counts with its value, 0 if never tried. Ties: the first.
+    Actions are ranked by Q / weight (:class:`~.qtable_file.QTable`), the
+    alpha-weighted mean of the targets each one saw: with the paper's small
+    alpha the raw Q-values are far from converged and shrink with the number
+    of updates, so an action tried often would look worse than one tried
+    once. Moves never tried in a state are not taken (their value is unknown,
+    not the table's initial 0); waiting is safe (nobody walks into a robot),
+    so it counts 0 if never tried. Ties: the first.
     """
-    value = np.where(tried > 0, row, -np.inf)
-    value[local_view.WAIT] = row[local_view.WAIT]
+    value = np.full(len(q), -np.inf)
+    np.divide(q, weight, out=value, where=weight > 0)
+    if weight[local_view.WAIT] == 0:
+        value[local_view.WAIT] = 0.0
     return int(np.argmax(value))
 
 
 class GreedyTables:
     """The deployed policy of *n* tables: ``robot-i`` acts from table i mod n, borrowing states it never saw."""
 
-    def __init__(self, tables: list[QTable], visits: list[QTable]):
-        self.best = [{s: best_action(q, v[s]) for s, q in t.items()} for t, v in zip(tables, visits)]
+    def __init__(self, tables: list[QTable]):
+        self.best = [{s: best_action(q, t.weight[s]) for s, q in t.q.items()} for t in tables]
         self.borrowed = 0
         self.unseen = 0
 
@@ -67,8 +73,8 @@ class QTablesRouter(StepwiseRouter):
         if policy_dir is None:
             raise InputError("routing qtables needs --policy DIR, a folder written by "
                              "'warehouse-ops train multi'")
-        tables, visits, self.meta = load_tables(policy_dir)
-        self.policy = GreedyTables(tables, visits)
+        tables, self.meta = load_tables(policy_dir)
+        self.policy = GreedyTables(tables)
 
     def choose(self, asks: list[Ask]) -> list:
         """Each robot in turn: its table's action in its local view, seeing the moves chosen before it."""
