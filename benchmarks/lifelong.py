@@ -8,6 +8,10 @@ lifelong mode (``orders.mode: lifelong``) with robots.speed 1 cell/s and
 duration 256 s, routings ``astar`` and ``astar-reserve``, a few seeds per agent
 count (mean and seed-to-seed std). The published figures are the means of the
 raw POGEMA records in ``published/*.json``, computed here from the files.
+``qtables`` drives by per-robot Q-tables trained first, here, by ``train
+multi`` on the same map in lifelong mode (QTABLES_ROBOTS robots,
+QTABLES_EPISODES episodes, random trips between the ``@`` and ``$`` cells);
+robot i of a larger fleet uses table i mod QTABLES_ROBOTS.
 
 Figures: one line per routing, ``lifelong wfi_warehouse, <routing>: a / b / c / d
 goals/step at 32/64/128/192 agents``, and a markdown table written to ``--out``.
@@ -39,7 +43,9 @@ STEPS = 256
 PATIENCE_S = 1.0  # one step
 AGENTS = (32, 64, 128, 192)
 QUICK_AGENTS = (32, 128)
-ROUTINGS = ("astar", "astar-reserve")
+ROUTINGS = ("astar", "astar-reserve", "qtables")
+QTABLES_ROBOTS = 32
+QTABLES_EPISODES = 100
 SEEDS = 4
 # published algorithms in the order of the README's table; any others found follow, by name
 PUBLISHED_FIRST = ("Follower", "RHCR", "QPLEX", "QMIX", "MAMBA", "IQL")
@@ -64,11 +70,22 @@ def scenario(agents: int, routing: str, seed: int, data: Path = DATA, steps: int
     })
 
 
-def run_one(agents: int, routing: str, seed: int, data: Path = DATA, steps: int = STEPS) -> dict:
+def train_qtables(folder: Path, data: Path = DATA) -> float:
+    """Train the ``qtables`` policy on the map into *folder*; wall seconds."""
+    from learning.train_multi import train_multi
+    from warehouse_ops.simulation import build_layout
+    sc = scenario(QTABLES_ROBOTS, "astar", 0, data)
+    _, wall = timed(train_multi, sc, build_layout(sc), folder, QTABLES_EPISODES)
+    return wall
+
+
+def run_one(agents: int, routing: str, seed: int, data: Path = DATA, steps: int = STEPS,
+            policy: Path | None = None) -> dict:
     """One episode (in memory, no files): goals reached, throughput (goals/step), wall seconds."""
     from warehouse_ops.simulation import simulate
     sc = scenario(agents, routing, seed, data, steps)
-    result, wall = timed(simulate, sc, progress=False)
+    dirs = {"routing": str(policy)} if policy is not None else None
+    result, wall = timed(simulate, sc, policy_dirs=dirs, progress=False)
     goals = int(result.kpis["goals_reached"])
     return {"seed": seed, "goals_reached": goals, "throughput": goals / steps, "wall_s": wall}
 
@@ -81,15 +98,16 @@ def summarise(runs: list[dict]) -> dict:
             "wall_s": statistics.fmean(wall), "seeds": len(runs), "runs": runs}
 
 
-def measure(agents, routings, seeds: int, data: Path = DATA, steps: int = STEPS) -> dict:
-    """routing -> agent count -> summary over seeds 0 .. seeds-1 (progress on stderr)."""
+def measure(agents, routings, seeds: int, data: Path = DATA, steps: int = STEPS,
+            policy: Path | None = None) -> dict:
+    """routing -> agent count -> summary over seeds 0 .. seeds-1 (progress on stderr); *policy* for qtables."""
     out: dict[str, dict[int, dict]] = {}
     for routing in routings:
         out[routing] = {}
         for n in agents:
             runs = []
             for seed in range(seeds):
-                r = run_one(n, routing, seed, data, steps)
+                r = run_one(n, routing, seed, data, steps, policy if routing == "qtables" else None)
                 print(f"  {routing} {n} agents seed {seed}: {r['goals_reached']} goals, "
                       f"{r['throughput']:.2f}/step, {r['wall_s']:.1f} s", file=sys.stderr, flush=True)
                 runs.append(r)
@@ -174,7 +192,7 @@ def machine_note() -> str:
     return f"{cpu}, {os.cpu_count()} logical CPUs, {platform.system()} {platform.release()}, Python {platform.python_version()}"
 
 
-def header(seeds: int, agents, published_found: bool) -> str:
+def header(seeds: int, agents, published_found: bool, train_s: float | None = None) -> str:
     """What the table is: protocol, seeds, date and machine."""
     now = dt.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M %Z")
     seed_note = (f"seeds 0-{seeds - 1} ({seeds} per cell), mean ± sample std over seeds" if seeds > 1
@@ -192,6 +210,10 @@ def header(seeds: int, agents, published_found: bool) -> str:
         "runtimes are not comparable with ours)." if published_found else
         "Published: no `published/*.json` found; published rows are missing.",
         "pogema BatchAStarAgent: typed in from the README text (measured, not published; 3 seeds; no runtime).",
+        f"warehouse-ops qtables: per-robot Q-tables trained here first by `train multi` on this map in lifelong mode "
+        f"({QTABLES_ROBOTS} robots, {QTABLES_EPISODES} episodes, paper defaults"
+        + (f", {train_s:.0f} s" if train_s is not None else "") + "); robot i uses table i mod "
+        f"{QTABLES_ROBOTS}; the runtime column excludes the training.",
         "",
     ]
     return "\n".join(lines) + "\n"
@@ -248,7 +270,10 @@ def main(argv: list[str] | None = None) -> dict:
 
     from warehouse_ops.errors import InputError
     try:
-        ours = measure(agents, ROUTINGS, seeds)
+        with tempfile.TemporaryDirectory() as policy:
+            train_s = train_qtables(Path(policy))
+            print(f"  qtables trained in {train_s:.1f} s", file=sys.stderr, flush=True)
+            ours = measure(agents, ROUTINGS, seeds, policy=Path(policy))
     except InputError as err:
         ap.error(str(err))
     published_dir = DATA / "published"
@@ -258,7 +283,7 @@ def main(argv: list[str] | None = None) -> dict:
     lines = [figure_line(r, ours[r], agents) for r in ROUTINGS]
     for line in lines:
         print(line, flush=True)
-    write_atomic(args.out, header(seeds, agents, bool(published)) + table + "\n" + "\n".join(lines) + "\n")
+    write_atomic(args.out, header(seeds, agents, bool(published), train_s) + table + "\n" + "\n".join(lines) + "\n")
     print(f"wrote {args.out}", flush=True)
     return {"agents": list(agents), "seeds": seeds, "steps": STEPS, "ours": ours, "published": published,
             "pogema_astar": POGEMA_ASTAR, "table": table, "lines": lines, "out": str(args.out)}

@@ -16,13 +16,13 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
+from warehouse_ops.eventlog import EventLog
 from warehouse_ops.layout import Cell, Layout
 from warehouse_ops.lifelong import lifelong_cells
 from warehouse_ops.routing import local_view
 from warehouse_ops.routing.stepwise import StepwiseRouter
 from warehouse_ops.scenario import Scenario
 from warehouse_ops.simulation import build_layout
-from warehouse_ops.eventlog import EventLog
 from warehouse_ops.world import World
 
 COLLISIONS = ("obstacle", "robot", "human")
@@ -102,7 +102,7 @@ class MultiRobotEnv(ParallelEnv):
         self.max_steps_setting = max_steps
         self._destinations = outbound
         self._pools: tuple[list[Cell], list[Cell]] | None = None
-        self._rng = np.random.default_rng()
+        self._rng = np.random.default_rng(np.random.SeedSequence(scenario.seed))  # until reset(seed=...)
         self.agents: list[str] = []
         self.world: World | None = None
 

@@ -4,14 +4,15 @@ Each episode, every robot in turn (in name order) looks at its state, picks
 an action epsilon-greedily from its own table, acts, observes its reward and
 next state, and updates its own table:
 
-    Q(s, a) += alpha * (target - Q(s, a)),  target = r at the robot's goal, else r + gamma * max_a' Q(s', a')
+    Q(s, a) += alpha * (target - Q(s, a)),  target = r on arriving at a goal, else r + gamma * max_a' Q(s', a')
 
 then the humans walk one tick. Paper values: the update factor alpha starts
 at 0.03 and falls by 0.002 per episode down to 0.001, i.e.
 ``alpha(k) = max(0.001, 0.03 - 0.002 * (k - 1))`` in episode k = 1, 2, ...;
 100 episodes. The state is the robot's local view
-(:mod:`warehouse_ops.routing.local_view`); a table is a dict from the states
-visited to their Q-values (a sparse table).
+(:mod:`warehouse_ops.routing.local_view`); a table
+(:class:`~warehouse_ops.routing.qtable_file.QTable`) holds only the states
+visited (a sparse table).
 
     from learning.qtables import Args, train
     tables, curves = train(Args(seed=3), MultiRobotEnv(scenario))
@@ -54,10 +55,10 @@ class Args:
     """each robot's epsilon is multiplied by this after each of its decisions (the paper decays it per step and
     gives no rate; 0.99 leaves about 5% after 300 decisions, a handful of episodes on the paper's map)"""
     tasks: Literal["auto", "fixed", "random"] = "auto"
-    """fixed: robot i from its home to outbound station i (the paper); random: random starts and goals each episode;
-    auto: fixed when every robot can have its own outbound station, else random"""
+    """fixed: robot i from its home to outbound station i (the paper); random: random starts, and a new random goal
+    on each arrival (lifelong trips); auto: fixed when every robot can have its own outbound station, else random"""
     max_steps: int = 0
-    """ticks per episode at most (0: the simulator's step budget for the longest trip, 3 x shortest + 20)"""
+    """ticks per episode at most (0: the simulator's step budget for the longest first trip, 3 x shortest + 20)"""
     reward_goal: float = Rewards.goal
     """reward for entering the goal"""
     reward_collision: float = Rewards.collision

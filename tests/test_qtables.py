@@ -2,6 +2,7 @@
 and the ``qtables`` router in the simulator."""
 from __future__ import annotations
 
+import importlib.util
 import json
 import pickle
 from dataclasses import replace
@@ -24,6 +25,8 @@ from warehouse_ops.scenario import load_scenario
 from warehouse_ops.simulation import build_layout, simulate
 
 PAPER = "scenarios/paper/multi_agent.yaml"
+ROOT = Path(__file__).resolve().parents[1]
+LIFELONG_DIR = ROOT.parent / "shared" / "data" / "lifelong"  # outside the project; never copied in
 
 
 def test_q_update_by_hand():
@@ -243,3 +246,18 @@ def test_train_multi_on_an_order_stream_layout_with_more_robots(tmp_path, capsys
     assert code == 0, err
     meta = json.loads((tmp_path / "t" / "policy.json").read_text())
     assert meta["tables"] == 8 and meta["trained_on"]["tasks"] == "random" and "8 robots" in out
+
+
+def test_the_lifelong_benchmark_trains_qtables_on_its_map_and_runs_them(tmp_path, monkeypatch):
+    if not (LIFELONG_DIR / "wfi_warehouse.map").is_file():
+        pytest.skip(f"POGEMA wfi_warehouse data not found in {LIFELONG_DIR}")
+    spec = importlib.util.spec_from_file_location("bench_lifelong_q", ROOT / "benchmarks" / "lifelong.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    assert "qtables" in bench.ROUTINGS
+    monkeypatch.setattr(bench, "QTABLES_EPISODES", 5)
+    bench.train_qtables(tmp_path)
+    meta = json.loads((tmp_path / "policy.json").read_text())
+    assert meta["tables"] == bench.QTABLES_ROBOTS and meta["trained_on"]["tasks"] == "random"
+    run = bench.run_one(48, "qtables", 0, steps=64, policy=tmp_path)  # more robots than tables
+    assert run["goals_reached"] >= 10
