@@ -6,7 +6,7 @@ import pytest
 
 from helpers import run_cli
 from warehouse_ops.errors import InputError
-from warehouse_ops.policy_cache import LEARNED, cache_dir, dirs_by_policy, ensure_trained, is_learned
+from warehouse_ops.policy_cache import LEARNED, TRAINERS, cache_dir, dirs_by_policy, ensure_trained, is_learned
 from warehouse_ops.routing.astar import AStarRouter
 from warehouse_ops.routing.base import ROUTERS
 from warehouse_ops.scenario import load_scenario
@@ -43,11 +43,13 @@ def test_cache_key_follows_seed_layout_and_arguments(tiny_scenario):
     assert cache_dir("dqn", scenario, layout, Path("c"), ["episodes=15"]) == base
     assert cache_dir("dqn", scenario, layout, Path("c"), ["episodes=16"]) != base
     assert cache_dir("dqn", load_scenario(NAV, ["seed=2"]), layout, Path("c"), ["episodes=15"]) != base
+    assert cache_dir("dqn", load_scenario(NAV, ["robots.count=2"]), layout, Path("c"), ["episodes=15"]) != base
     other = build_layout(load_scenario(tiny_scenario))
     assert cache_dir("dqn", scenario, other, Path("c"), ["episodes=15"]).name != base.name
 
 
-def test_a_kind_without_trainer_is_an_input_error(tmp_path):
+def test_a_kind_without_trainer_is_an_input_error(tmp_path, monkeypatch):
+    monkeypatch.delitem(TRAINERS, "multi")
     scenario = load_scenario(NAV)
     with pytest.raises(InputError, match=r"policy qtables: cannot train it here, 'train multi' is not in this "
                                          r"version yet; train it elsewhere and pass --policy DIR"):

@@ -214,7 +214,7 @@ BAD_TABLES = [
      "values must lie in 0..1"),
     ("other encoding", lambda f: (f / "policy.json").write_text(json.dumps(
         {**json.loads((f / "policy.json").read_text()), "encoding": {"name": "grid-v0"}})), "key encoding.name"),
-    ("not json", lambda f: (f / "policy.json").write_text("{"), "key decision"),
+    ("not json", lambda f: (f / "policy.json").write_text("{"), "policy.json: not JSON"),
     ("zero tables", lambda f: (f / "policy.json").write_text(json.dumps(
         {**json.loads((f / "policy.json").read_text()), "tables": 0})), "key tables"),
 ]

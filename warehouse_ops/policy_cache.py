@@ -40,6 +40,7 @@ LEARNED: dict[str, Learned] = {
 
 TRAINERS: dict[str, str] = {
     "nav": "learning.train_nav:train_nav",
+    "multi": "learning.train_multi:train_multi",
 }
 
 
@@ -74,16 +75,17 @@ def dirs_by_policy(folders: list[str]) -> dict[str, str]:
     return found
 
 
-def cache_key(kind: str, layout, overrides: list[str]) -> str:
-    """A short hash of what a training depends on besides the seed: kind, grid, arguments, version."""
-    text = "\n".join([kind, layout.to_text(), *sorted(overrides), __version__])
+def cache_key(kind: str, scenario, layout, overrides: list[str]) -> str:
+    """A short hash of what a training depends on: kind, resolved scenario (fleet, humans), grid, arguments, version."""
+    from .scenario import dump_scenario
+    text = "\n".join([kind, dump_scenario(scenario), layout.to_text(), *sorted(overrides), __version__])
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
 
 def cache_dir(name: str, scenario, layout, root: Path = DEFAULT_CACHE, overrides: list[str] | None = None) -> Path:
     """Where the trained policy *name* for this scenario and seed is kept."""
     kind = LEARNED[name].kind
-    key = cache_key(kind, layout, overrides or [])
+    key = cache_key(kind, scenario, layout, overrides or [])
     return Path(root) / f"{kind}-{scenario.name}-{scenario.seed}-{key}"
 
 
