@@ -21,8 +21,8 @@ EXECUTORS = ("local", "ray")
 def one_thread() -> None:
     """Worker initialiser: one BLAS/torch thread per process.
 
-    A torch imported later reads ``OMP_NUM_THREADS`` then, so torch is not
-    imported here (that took 2 s per worker, for jobs that may never use it).
+    torch, when a job imports it later, reads ``OMP_NUM_THREADS`` then; a
+    worker that never needs torch does not pay its import (about 3 s here).
     """
     os.environ["OMP_NUM_THREADS"] = "1"
     os.environ["MKL_NUM_THREADS"] = "1"
