@@ -20,8 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from scipy import stats
-
+from warehouse_ops.stats import t_interval
 from warehouse_ops.sweep_run import META_KEY
 
 SERIES_KEYS = ("scenario", "routing", "slotting")
@@ -44,16 +43,9 @@ def read_results(path: str | Path) -> tuple[pd.DataFrame, dict]:
 
 
 def mean_ci(values) -> tuple[int, float, float, float]:
-    """(n, mean, low, high): the mean with its Student-t interval at LEVEL; NaN bounds for n < 2."""
-    v = np.asarray(pd.to_numeric(pd.Series(values), errors="coerce").dropna(), dtype=float)
-    n = len(v)
-    if n == 0:
-        return 0, float("nan"), float("nan"), float("nan")
-    mean = float(v.mean())
-    if n < 2:
-        return n, mean, float("nan"), float("nan")
-    half = float(stats.t.ppf(0.5 + LEVEL / 2, n - 1) * v.std(ddof=1) / np.sqrt(n))
-    return n, mean, mean - half, mean + half
+    """(n, mean, low, high) over the seeds: the Student t interval at LEVEL (NaN bounds for n < 2)."""
+    iv = t_interval(pd.to_numeric(pd.Series(values), errors="coerce"), LEVEL)
+    return iv.n, iv.mean, iv.low, iv.high
 
 
 def throughput_kpi(df: pd.DataFrame) -> str:
