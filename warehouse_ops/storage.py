@@ -58,12 +58,14 @@ class Storage:
 
     def choose_pick(self, sku: str, qty: int, dmap: np.ndarray) -> tuple[int, int] | None:
         """Slot to pick *sku* from and how many: the nearest (by *dmap*) that has *qty*, else the fullest."""
-        cands = [i for i in self.holding.get(sku, ()) if self.available(i, sku) > 0]
-        if not cands:
+        contents, reserved = self.contents, self.reserved_out
+        held = sorted(self.holding.get(sku, ()))
+        left = [(i, contents[i].get(sku, 0) - reserved[i].get(sku, 0)) for i in held]
+        left = [(i, n) for i, n in left if n > 0]
+        if not left:
             return None
-        cands.sort()
-        idx = np.array(cands)
-        avail = np.array([self.available(i, sku) for i in cands])
+        idx = np.array([i for i, _ in left])
+        avail = np.array([n for _, n in left])
         dist = dmap[self.access_y[idx], self.access_x[idx]].astype(np.int64)  # int32 maps: the int64 sentinel below must not wrap
         enough = avail >= qty
         if enough.any():
