@@ -11,14 +11,13 @@ given, against the environment; any mismatch is an
 from __future__ import annotations
 
 import hashlib
-import json
 from dataclasses import asdict
 from pathlib import Path
 
 import torch
 
 from warehouse_ops import __version__
-from warehouse_ops.errors import InputError
+from warehouse_ops.errors import InputError, read_json_object
 from warehouse_ops.outputs import write_json
 
 from .dqn import Args, QNetwork
@@ -56,15 +55,8 @@ def save_checkpoint(folder: str | Path, model: QNetwork, args: Args, env: NavEnv
 def read_meta(folder: str | Path) -> dict:
     """``policy.json`` of a DQN checkpoint, checked for the keys loading needs."""
     path = Path(folder) / META
-    if not path.is_file():
-        raise InputError(f"{path}: missing (a DQN policy folder holds {MODEL} and {META}; "
-                         f"train one with 'warehouse-ops train nav')")
-    try:
-        meta = json.loads(path.read_text())
-    except (ValueError, UnicodeDecodeError):
-        raise InputError(f"{path}: not valid JSON (a corrupt or foreign file)") from None
-    if not isinstance(meta, dict):
-        raise InputError(f"{path}: expected a JSON object")
+    meta = read_json_object(path, f"a DQN policy folder holds {MODEL} and {META}; "
+                                  f"train one with 'warehouse-ops train nav'")
     if meta.get("policy") != "dqn":
         raise InputError(f"{path}: key policy: expected 'dqn', got {meta.get('policy')!r}")
     for key, sub in (("network", ("n_obs", "n_actions", "hidden")), ("observation", SPEC_KEYS)):

@@ -27,6 +27,7 @@ from torch import nn
 from warehouse_ops.distances import DistanceMaps
 from warehouse_ops.layout import NEIGHBOURS
 
+from .curves import curves_frame
 from .envs import NavEnv
 
 
@@ -248,11 +249,3 @@ def train(args: Args, env: NavEnv, progress: bool = False,
         bar.close()
     return q_net, curves_frame(rows, args.ma_window)
 
-
-def curves_frame(rows: list[dict], window: int) -> pd.DataFrame:
-    """The per-epoch rows with the paper's win rate and the moving average added."""
-    df = pd.DataFrame(rows)
-    win = df["win"].astype(float)
-    df.insert(df.columns.get_loc("win") + 1, "win_rate", win.cumsum() / df["episode"])
-    df.insert(df.columns.get_loc("win_rate") + 1, "win_ma", win.rolling(window, min_periods=1).mean())
-    return df

@@ -6,18 +6,17 @@ Into the folder: ``model.pt`` and ``policy.json`` (the checkpoint),
 from __future__ import annotations
 
 import time
-import typing
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
 import pandas as pd
-import yaml
 
 from warehouse_ops import __version__
 from warehouse_ops.distances import DistanceMaps
 from warehouse_ops.errors import InputError
 from warehouse_ops.layout import Layout
 
+from .arguments import parse_args
 from .checkpoints import load_checkpoint, save_checkpoint
 from .dqn import Args, greedy_path, train
 from .envs import NavEnv
@@ -40,33 +39,6 @@ class NavTraining:
             return None
         hit = self.curves[self.curves[column] >= 1] if column == "optimal_cells" else self.curves[self.curves[column]]
         return int(hit["episode"].iloc[0]) if len(hit) else None
-
-
-def parse_args(overrides: list[str], base: Args | None = None) -> Args:
-    """Args with ``KEY=VALUE`` overrides (YAML values), each checked against the field's type."""
-    args = base or Args()
-    hints = typing.get_type_hints(Args)
-    names = [f.name for f in fields(Args)]
-    for item in overrides:
-        key, sep, text = item.partition("=")
-        key = key.strip()
-        if not sep or key not in names:
-            raise InputError(f"--arg {item!r}: expected KEY=VALUE with KEY one of {', '.join(names)}")
-        value = yaml.safe_load(text) if text.strip() else text
-        hint = hints[key]
-        choices = typing.get_args(hint) if typing.get_origin(hint) is typing.Literal else None
-        if choices is not None:
-            ok = value in choices
-        elif hint is float:
-            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-            value = float(value) if ok else value
-        else:
-            ok = type(value) is hint
-        if not ok:
-            want = " or ".join(repr(c) for c in choices) if choices else hint.__name__
-            raise InputError(f"--arg {key}: expected {want}, got {text!r}")
-        args = replace(args, **{key: value})
-    return args
 
 
 def train_nav(scenario, layout: Layout, folder: Path, episodes: int | None = None,

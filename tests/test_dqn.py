@@ -243,10 +243,9 @@ def test_train_nav_default_out_and_arg_overrides(tmp_path, capsys, monkeypatch):
     assert (meta["args"]["solved"], meta["args"]["gamma"], meta["args"]["target_network"]) == ("none", 0.95, True)
 
 
-@pytest.mark.parametrize("kind", ["slotting", "multi"])
-def test_other_kinds_are_not_there_yet(capsys, tmp_path, kind):
-    err = bad_input(capsys, "train", kind, "--scenario", NAV_8X8, "--out", tmp_path / "x")
-    assert "not in this version yet (issue 5/6)" in err
+def test_multi_is_not_there_yet(capsys, tmp_path):
+    err = bad_input(capsys, "train", "multi", "--scenario", NAV_8X8, "--out", tmp_path / "x")
+    assert "not in this version yet (issue 6)" in err
     assert not (tmp_path / "x").exists()
 
 

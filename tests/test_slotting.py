@@ -51,7 +51,7 @@ def test_the_corridor_is_what_the_tests_assume(layout):
 
 def test_registry_has_the_four_rules():
     make_slotter("emptiest", context(parse_layout_text(CORRIDOR)))  # loads the rules
-    assert {"emptiest", "closest-open", "random", "abc"} <= set(SLOTTERS)
+    assert {"emptiest", "closest-open", "random", "abc", "maxspace-q"} <= set(SLOTTERS)
 
 
 @pytest.mark.parametrize("name", ["emptiest", "closest-open", "random", "abc"])
@@ -65,8 +65,8 @@ def test_unknown_name_is_an_input_error(layout):
     assert "emptiest" in str(err.value)  # the message lists what is available
 
 
-def test_maxspace_q_is_not_in_this_version_yet(layout):
-    with pytest.raises(InputError, match="not in this version yet"):
+def test_maxspace_q_needs_its_table(layout):
+    with pytest.raises(InputError, match="maxspace-q needs --policy DIR"):
         make_slotter("maxspace-q", context(layout))
 
 

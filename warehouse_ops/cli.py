@@ -32,16 +32,18 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario key (repeatable)")
     run.add_argument("--no-report", action="store_true", help="skip report.html")
 
-    train = sub.add_parser("train", help="train a learned policy (nav: the navigation DQN of the paper)")
-    train.add_argument("kind", choices=("nav", "slotting", "multi"), help="what to train (this version: nav)")
+    train = sub.add_parser("train", help="train a learned policy (nav: the navigation DQN of the paper; "
+                           "slotting: its maximum-available-space Q-table)")
+    train.add_argument("kind", choices=("nav", "slotting", "multi"), help="what to train (this version: nav, slotting)")
     train.add_argument("--scenario", required=True, help="scenario YAML file (its grid is trained on)")
     train.add_argument("--seed", type=int, help="root seed (overrides seed)")
-    train.add_argument("--episodes", type=int, metavar="N", help="most epochs (episodes) to train (default 500)")
+    train.add_argument("--episodes", type=int, metavar="N",
+                       help="most epochs (episodes) to train (default: nav 500, slotting 1000)")
     train.add_argument("--out", help="output folder (default reports/train-<kind>-<scenario name>)")
     train.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario key (repeatable)")
     train.add_argument("--arg", action="append", default=[], metavar="KEY=VALUE",
-                       help="override a training hyperparameter, a field of learning.dqn.Args (repeatable), "
-                       "e.g. --arg solved=every-cell")
+                       help="override a training hyperparameter, a field of learning.dqn.Args (nav) or "
+                       "learning.qslot.Args (slotting) (repeatable), e.g. --arg solved=every-cell")
     train.add_argument("--init", metavar="DIR", help="start from the weights of a trained nav policy on the same map")
 
     route = sub.add_parser("route", help="answer path queries on a map")

@@ -106,16 +106,24 @@ def write_run(scenario, layout, folder: Path, dirs: dict[str, str] | None = None
 
 def train_command(args) -> int:
     """``train``: train a learned policy on a scenario and write its checkpoint, curves and report."""
-    if args.kind != "nav":
-        raise InputError(f"train {args.kind}: not in this version yet (issue 5/6); this version trains 'nav'")
+    if args.kind == "multi":
+        raise InputError(f"train {args.kind}: not in this version yet (issue 6); this version trains 'nav' and "
+                         f"'slotting'")
+    if args.kind == "slotting" and args.init:
+        raise InputError("train slotting: --init is for 'train nav' (a Q-table trains from its start in seconds)")
     scenario = resolve_scenario(args)
     out = Path(args.out) if args.out else Path("reports") / f"train-{args.kind}-{scenario.name}"
     from .simulation import build_layout
     layout = build_layout(scenario)
-    from learning.train_nav import summary, train_nav  # torch is imported only here
-    with staged(out) as tmp:
-        result = train_nav(scenario, layout, tmp, args.episodes, args.arg, progress=sys.stderr.isatty(),
-                           init=args.init)
+    if args.kind == "slotting":
+        from learning.train_slotting import summary, train_slotting
+        with staged(out) as tmp:
+            result = train_slotting(scenario, layout, tmp, args.episodes, args.arg, progress=sys.stderr.isatty())
+    else:
+        from learning.train_nav import summary, train_nav  # torch is imported only here
+        with staged(out) as tmp:
+            result = train_nav(scenario, layout, tmp, args.episodes, args.arg, progress=sys.stderr.isatty(),
+                               init=args.init)
     print(summary(scenario.name, result))
     print(out / "report.html")
     return 0

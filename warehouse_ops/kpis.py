@@ -98,6 +98,50 @@ def slot_fill(df: pd.DataFrame) -> pd.DataFrame:
     return slots.reset_index(drop=True)
 
 
+def robot_legs(df: pd.DataFrame, start: pd.Series, end: pd.Series, warmup_s: float = 0.0) -> pd.DataFrame:
+    """Each robot's legs from a row where *start* holds to its next row where *end* holds: t, seconds, moves.
+
+    *start* and *end* are boolean masks over *df*'s rows; legs that start
+    before the warm-up, or have not ended by the end of the log, are left out.
+    """
+    robot = _is_robot(df["agent"])
+    rows = df.loc[robot, ["t", "agent"]].assign(
+        agent=lambda d: d["agent"].astype(str), pos=np.flatnonzero(robot.to_numpy()),
+        moves=(df.loc[robot, "event"] == "move").groupby(df.loc[robot, "agent"].astype(str)).cumsum())
+    starts = rows[start[robot].to_numpy()]
+    ends = rows[end[robot].to_numpy()].rename(columns={"t": "t_end", "moves": "moves_end"})
+    legs = pd.merge_asof(starts.sort_values("pos"), ends.sort_values("pos"), on="pos", by="agent",
+                         direction="forward", allow_exact_matches=False).dropna(subset=["t_end"])
+    legs = legs[legs["t"] >= warmup_s]
+    return pd.DataFrame({"t": legs["t"].to_numpy(), "seconds": (legs["t_end"] - legs["t"]).to_numpy(),
+                         "moves": (legs["moves_end"] - legs["moves"]).to_numpy().astype(np.int64)})
+
+
+def slotting_kpis(df: pd.DataFrame, fill: pd.DataFrame, warmup_s: float = 0.0) -> dict:
+    """What slotting decides: the put-away carry (dock to slot), later picking travel, storage balance.
+
+    A put-away's carry runs from its ``receive`` at the dock to its ``drop``
+    in the slot; a pick task from its ``task_assigned`` to its ``task_done``
+    (after the hand-over at the station). The balance is the standard
+    deviation of the slots' fill shares (fill / capacity) at the end.
+    """
+    kind = df["kind"].astype("string").fillna("")
+    carry = robot_legs(df, df["event"] == "receive", df["event"] == "drop", warmup_s)
+    picks = robot_legs(df, (df["event"] == "task_assigned") & (kind == "pick"),
+                       (df["event"] == "task_done") & (kind == "pick"), warmup_s)
+    share = fill["fill_end"] / fill["capacity"].where(fill["capacity"] > 0)
+
+    def mean(s: pd.Series) -> float:
+        return float(s.mean()) if len(s) else float("nan")
+    return {
+        "putaways": int(len(carry)),
+        "putaway_travel_cells": mean(carry["moves"]),
+        "putaway_time_s": mean(carry["seconds"]),
+        "pick_travel_cells": mean(picks["moves"]),
+        "fill_spread": float(share.std(ddof=0)) if share.notna().any() else float("nan"),
+    }
+
+
 def compute_kpis(df: pd.DataFrame, warmup_s: float = 0.0, wall_time_s: float | None = None) -> dict:
     """Every KPI of the CONTRACT (and a few more) from the events DataFrame."""
     end = sim_end(df)
@@ -136,6 +180,7 @@ def compute_kpis(df: pd.DataFrame, warmup_s: float = 0.0, wall_time_s: float | N
         "units_picked": int(df.loc[(df["event"] == "pick") & after, "qty"].sum()),
         "units_stored": int(df.loc[(df["event"] == "drop") & after, "qty"].sum()),
         "storage_utilization": float(fill["fill_end"].sum() / capacity) if capacity else 0.0,
+        **slotting_kpis(df, fill, warmup_s),
         "goals_reached": int(((df["event"] == "goal_reached") & after).sum()),
         "robots": robots,
         "sim_time_s": end,

@@ -21,7 +21,7 @@ of one kind form one station whose capacity is its number of cells.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 
 import numpy as np
@@ -376,6 +376,22 @@ def _check_reachable(layout: Layout, line_offset: int) -> None:
         if label[y, x] != region:
             raise InputError(f"{_where(layout.source, x, y, line_offset)}: {what} cannot be "
                              f"reached from station {layout.stations[0].id}")
+
+
+def with_slot_capacities(layout: Layout, capacities: list[tuple[int, int, int]], where: str) -> Layout:
+    """*layout* with the slot of each rack cell ``(x, y, capacity)`` holding *capacity* units.
+
+    *where* prefixes messages (the key, e.g. ``layout.slot_capacities``); a cell
+    that is not a rack cell is an input error naming the entry.
+    """
+    by_rack = {s.rack: i for i, s in enumerate(layout.slots)}
+    slots = list(layout.slots)
+    for n, (x, y, capacity) in enumerate(capacities):
+        i = by_rack.get((x, y))
+        if i is None:
+            raise InputError(f"{where}.{n}: cell x={x}, y={y} is not a rack cell 'R' of the layout")
+        slots[i] = replace(slots[i], capacity=capacity)
+    return replace(layout, slots=tuple(slots))
 
 
 def read_layout_file(path, *, slot_capacity: int = 50, outbound_stations: int = 2,

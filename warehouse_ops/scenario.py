@@ -34,12 +34,21 @@ class GenerateConfig(Strict):
     homes: int = Field(0, ge=0, description="robot home cells in the open front area (0 = one per robot, placed by the simulator)")
 
 
+class SlotCapacity(Strict):
+    """One rack cell whose slot holds another number of units than ``slot_capacity``."""
+    x: int = Field(..., ge=0, description="column of the rack cell")
+    y: int = Field(..., ge=0, description="row of the rack cell")
+    capacity: int = Field(..., ge=1, description="units this slot holds")
+
+
 class LayoutConfig(Strict):
     """Where the grid comes from: exactly one of ``map``, ``text``, ``generate``."""
     map: str | None = Field(None, description="MovingAI .map or layout-text file, relative to the scenario file")
     text: str | None = Field(None, description="the layout inline, in the project's layout text")
     generate: GenerateConfig | None = Field(None, description="a generated rack-and-aisle warehouse")
     slot_capacity: int = Field(50, ge=1, description="units each storage slot holds")
+    slot_capacities: list[SlotCapacity] = Field(
+        default_factory=list, description="rack cells {x, y, capacity} whose slots hold another number of units")
     outbound_stations: int = Field(2, ge=0, description="outbound stations derived on a MovingAI map")
     inbound_stations: int = Field(1, ge=0, description="inbound docks derived on a MovingAI map")
 

@@ -11,24 +11,29 @@ import pandas as pd
 from .errors import InputError
 from .eventlog import EventLog, read_events, read_metadata, to_frame
 from .kpis import compute_kpis
-from .layout import Layout, parse_layout_text, read_layout_file
+from .layout import Layout, parse_layout_text, read_layout_file, with_slot_capacities
 from .scenario import Scenario
 from .world import World
 
 
 def build_layout(scenario: Scenario) -> Layout:
-    """The scenario's grid, from a map file, inline text or the generator."""
+    """The scenario's grid, from a map file, inline text or the generator, with its slot capacities."""
     cfg = scenario.layout
     if cfg.map is not None:
-        return read_layout_file(scenario.path(cfg.map), slot_capacity=cfg.slot_capacity,
-                                outbound_stations=cfg.outbound_stations,
-                                inbound_stations=cfg.inbound_stations)
-    if cfg.text is not None:
-        return parse_layout_text(cfg.text, f"{scenario.source}: layout.text", slot_capacity=cfg.slot_capacity,
-                                 line_offset=scenario.layout_text_line)
-    from .generate import generate_layout_text
-    return parse_layout_text(generate_layout_text(cfg.generate), f"{scenario.source}: layout.generate",
-                             slot_capacity=cfg.slot_capacity)
+        layout = read_layout_file(scenario.path(cfg.map), slot_capacity=cfg.slot_capacity,
+                                  outbound_stations=cfg.outbound_stations,
+                                  inbound_stations=cfg.inbound_stations)
+    elif cfg.text is not None:
+        layout = parse_layout_text(cfg.text, f"{scenario.source}: layout.text", slot_capacity=cfg.slot_capacity,
+                                   line_offset=scenario.layout_text_line)
+    else:
+        from .generate import generate_layout_text
+        layout = parse_layout_text(generate_layout_text(cfg.generate), f"{scenario.source}: layout.generate",
+                                   slot_capacity=cfg.slot_capacity)
+    if not cfg.slot_capacities:
+        return layout
+    return with_slot_capacities(layout, [(c.x, c.y, c.capacity) for c in cfg.slot_capacities],
+                                f"{scenario.source}: key layout.slot_capacities")
 
 
 @dataclass

@@ -41,13 +41,13 @@ class SlotContext:
         return ok, dist[ok]
 
 
-SLOTTERS = Registry("slotting", planned={"maxspace-q": "issue 5"})
+SLOTTERS = Registry("slotting", planned={})
 register = SLOTTERS.register
 
 
 def load_slotters() -> Registry:
     """The registry with every built-in slotting policy imported."""
-    from . import rules  # noqa: F401  (registers)
+    from . import maxspace_q, rules  # noqa: F401  (registers)
     return SLOTTERS
 
 

@@ -1,0 +1,36 @@
+"""``--arg KEY=VALUE`` overrides of a trainer's ``Args`` dataclass, each checked against its field's type."""
+from __future__ import annotations
+
+import typing
+from dataclasses import fields, replace
+
+import yaml
+
+from warehouse_ops.errors import InputError
+
+
+def parse_args(overrides: list[str], base):
+    """The dataclass *base* with ``KEY=VALUE`` overrides (YAML values), each checked against the field's type."""
+    args = base
+    hints = typing.get_type_hints(type(base))
+    names = [f.name for f in fields(base)]
+    for item in overrides:
+        key, sep, text = item.partition("=")
+        key = key.strip()
+        if not sep or key not in names:
+            raise InputError(f"--arg {item!r}: expected KEY=VALUE with KEY one of {', '.join(names)}")
+        value = yaml.safe_load(text) if text.strip() else text
+        hint = hints[key]
+        choices = typing.get_args(hint) if typing.get_origin(hint) is typing.Literal else None
+        if choices is not None:
+            ok = value in choices
+        elif hint is float:
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+            value = float(value) if ok else value
+        else:
+            ok = type(value) is hint
+        if not ok:
+            want = " or ".join(repr(c) for c in choices) if choices else hint.__name__
+            raise InputError(f"--arg {key}: expected {want}, got {text!r}")
+        args = replace(args, **{key: value})
+    return args

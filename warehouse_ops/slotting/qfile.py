@@ -1,0 +1,122 @@
+"""Safe save and load of a max-space Q-table: ``qtable.npz`` (the arrays) and ``policy.json`` (what they mean).
+
+``qtable.npz`` holds ``q`` (float64, one row per state, one column per action)
+and ``free`` (int64, the free space of each slot the table was trained with).
+``policy.json`` holds ``decision`` ("slotting"), ``policy`` ("maxspace-q"),
+``version``, ``args`` (the training arguments) and ``state`` (the encoding:
+cell index ``y * width + x``, the grid size, the actions, the rewards and a
+hash of the grid and its slots). Loading reads the arrays with
+``np.load(allow_pickle=False)`` (no code runs from the file) and checks both
+files against each other and against the layout; anything wrong is an
+:class:`~warehouse_ops.errors.InputError` naming the file (exit 2).
+"""
+from __future__ import annotations
+
+import io
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..errors import InputError, read_json_object
+from ..outputs import write_json
+from .qgrid import GAMMA, STEP, WALL, SlotGrid
+
+QTABLE, META = "qtable.npz", "policy.json"
+ACTIONS = ("north", "south", "west", "east")  # the order of layout.NEIGHBOURS
+STATE_KEYS = ("encoding", "height", "width", "actions", "slots", "space_reward", "grid_hash")
+
+
+@dataclass
+class QTable:
+    """A loaded table: Q-values, the free spaces it was trained with, and its ``policy.json``."""
+    q: np.ndarray
+    free: np.ndarray
+    meta: dict
+
+    @property
+    def space_reward(self) -> float:
+        return float(self.meta["state"]["space_reward"])
+
+
+def state_spec(grid: SlotGrid, space_reward: float, starts: list[tuple[int, int]]) -> dict:
+    """The state encoding of a table on *grid*: what a user (or a loader) must know to read it."""
+    return {"encoding": "cell", "index": "y * width + x", "height": grid.height, "width": grid.width,
+            "actions": list(ACTIONS), "slots": grid.n_slots, "starts": [list(c) for c in starts],
+            "space_reward": float(space_reward), "wall_reward": WALL, "step_reward": STEP, "gamma": GAMMA,
+            "grid_hash": grid.hash}
+
+
+def save_qtable(folder: str | Path, q: np.ndarray, free: np.ndarray, args: dict, state: dict) -> None:
+    """Write ``qtable.npz`` and ``policy.json`` into *folder*."""
+    folder = Path(folder)
+    buf = io.BytesIO()
+    np.savez(buf, q=np.asarray(q, dtype=np.float64), free=np.asarray(free, dtype=np.int64))
+    (folder / QTABLE).write_bytes(buf.getvalue())
+    write_json(folder / META, {"decision": "slotting", "policy": "maxspace-q", "version": __version__,
+                               "args": args, "state": state})
+
+
+def read_meta(folder: str | Path) -> dict:
+    """``policy.json`` of a max-space Q-table folder, checked for the keys loading needs."""
+    path = Path(folder) / META
+    meta = read_json_object(path, f"a maxspace-q policy folder holds {QTABLE} and {META}; "
+                                  f"train one with 'warehouse-ops train slotting'")
+    for key, want in (("decision", "slotting"), ("policy", "maxspace-q")):
+        if meta.get(key) != want:
+            raise InputError(f"{path}: key {key}: expected {want!r}, got {meta.get(key)!r}")
+    state = meta.get("state")
+    missing = [k for k in STATE_KEYS if not isinstance(state, dict) or k not in state]
+    if missing:
+        raise InputError(f"{path}: key state: missing {', '.join(missing)}")
+    for key in ("height", "width", "slots"):
+        if type(state[key]) is not int or state[key] < 0:
+            raise InputError(f"{path}: key state.{key}: expected a whole number >= 0, got {state[key]!r}")
+    sr = state["space_reward"]
+    if isinstance(sr, bool) or not isinstance(sr, (int, float)) or not np.isfinite(sr) or sr <= 0:
+        raise InputError(f"{path}: key state.space_reward: expected a positive number, got {sr!r}")
+    if state["actions"] != list(ACTIONS):
+        raise InputError(f"{path}: key state.actions: expected {list(ACTIONS)}, got {state['actions']!r}")
+    return meta
+
+
+def _arrays(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """``q`` and ``free`` from an .npz file, read without pickles."""
+    if not path.is_file():
+        raise InputError(f"{path}: missing (the Q-table of the policy in {path.with_name(META)})")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            missing = [k for k in ("q", "free") if k not in data.files]
+            if missing:
+                raise InputError(f"{path}: no array {', '.join(missing)} (not a maxspace-q table)")
+            return data["q"], data["free"]
+    except InputError:
+        raise
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile, KeyError) as err:
+        reason = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise InputError(f"{path}: not a readable Q-table ({reason[:200]})") from None
+
+
+def load_qtable(folder: str | Path, grid: SlotGrid) -> QTable:
+    """The Q-table of a policy folder, checked against *grid* (the layout it is used on)."""
+    folder = Path(folder)
+    meta = read_meta(folder)
+    state, where = meta["state"], folder / META
+    want = {"height": grid.height, "width": grid.width, "slots": grid.n_slots, "grid_hash": grid.hash}
+    for key, value in want.items():
+        if state[key] != value:
+            what = "the table was trained on another layout" if key == "grid_hash" else f"got {state[key]!r}"
+            raise InputError(f"{where}: key state.{key}: this layout needs {value!r}, {what} "
+                             f"(train one here with 'warehouse-ops train slotting --scenario ...')")
+    path = folder / QTABLE
+    q, free = _arrays(path)
+    if q.dtype != np.float64 or q.shape != (grid.n_states, len(ACTIONS)):
+        raise InputError(f"{path}: array q is {q.dtype} {q.shape}, expected float64 {(grid.n_states, len(ACTIONS))}")
+    if not np.isfinite(q).all():
+        raise InputError(f"{path}: array q holds values that are not finite")
+    if free.dtype != np.int64 or free.shape != (grid.n_slots,) or (free < 0).any():
+        raise InputError(f"{path}: array free must be {grid.n_slots} whole numbers >= 0 (int64), "
+                         f"got {free.dtype} {free.shape}")
+    return QTable(q.copy(), free.copy(), meta)
