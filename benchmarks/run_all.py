@@ -11,6 +11,7 @@ import lifelong  # noqa: E402
 import pogema_speed  # noqa: E402
 import reserve_vs_astar  # noqa: E402
 import sim_speed  # noqa: E402
+import slotting_speed  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -23,6 +24,8 @@ def main(argv: list[str] | None = None) -> None:
     pogema_speed.main(quick)
     print("== routing on a tight floor: astar-reserve vs astar, common random numbers ==", flush=True)
     reserve_vs_astar.main(quick)
+    print("== slotting: decision time per slot choice; maxspace-q vs emptiest, common random numbers ==", flush=True)
+    slotting_speed.main(quick)
     print("== lifelong MAPF: wfi_warehouse vs published POGEMA results ==", flush=True)
     lifelong.main(quick)
 

@@ -105,8 +105,7 @@ def write_report(path: Path, scenario, env: SlottingEnv, result: SlotTraining) -
             "best_free": env.best_free(env.starts[0], env.initial_free), "shortest": result.shortest,
             "first_greedy_win": result.first_greedy_win}
     labels = {s.rack: str(int(f)) for s, f in zip(slots, env.initial_free)}
-    route = result.route + ([goal] if result.slot is not None else [])
-    write_slotting_report(path, result.curves, env.layout.free, route, env.starts[0], goal, labels, meta,
+    write_slotting_report(path, result.curves, env.layout.free, result.route, env.starts[0], goal, labels, meta,
                           asdict(result.args))
 
 

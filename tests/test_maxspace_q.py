@@ -19,7 +19,7 @@ from warehouse_ops.scenario import load_scenario
 from warehouse_ops.simulation import build_layout, simulate
 from warehouse_ops.slotting import SlotContext, make_slotter
 from warehouse_ops.slotting.qfile import QTABLE, META, save_qtable, state_spec
-from warehouse_ops.slotting.qgrid import SlotGrid
+from warehouse_ops.slotting.qgrid import SlotGrid, lower_bound, settle, slot_rewards, sweep
 from warehouse_ops.storage import Storage
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -112,9 +112,9 @@ def test_a_slot_that_lost_space_is_relearned_from_below(tmp_path):
     assert policy.choose("sku", 5, (1, 1)) == 9
     ctx.storage.reserve_put(9, 5)
     assert policy.choose("sku", 5, (1, 1)) == 9  # still the emptiest: 5 free places
-    # every state's route led there, so all were reset below the truth and rose again in about one round
-    # per cell of the corridor; crawling down from the stale values would take some 5 x 43 rounds
-    assert policy.rounds <= 25 and policy.restarts == 0
+    # every state's route led there, so all were reset below the truth and rose again in one sweep round
+    # (and one to see that nothing moves); without the reset the stale values would stay
+    assert policy.rounds == 2 and not policy.cold_start
 
 
 def test_a_far_off_table_restarts_from_the_lower_bound(tmp_path):
@@ -122,7 +122,7 @@ def test_a_far_off_table_restarts_from_the_lower_bound(tmp_path):
     ctx = context(layout)
     grid = SlotGrid(layout.free, layout.slots)
     policy = make_slotter("maxspace-q", ctx, str(write_table(tmp_path, ctx, np.full((grid.n_states, 4), 1e9))))
-    assert policy.restarts == 1  # the optimistic table would crawl down for ages: started again
+    assert policy.cold_start  # the table would crawl down for ages: started from the lower bound
     assert policy.choose("sku", 1, (1, 1)) == 0  # all tie: the nearest
 
 
@@ -187,6 +187,25 @@ def test_never_a_full_or_unreachable_slot_and_the_emptiest_nearest(case, qtys, p
             if ctx.storage.fill[k]:
                 ctx.storage.reserve_pick(k, "sku", 1)
                 ctx.storage.pick(k, "sku", 1)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(case=stocked_layouts(), qty=st.integers(1, 4), scale=st.sampled_from([1.0, 7.0, 50.0]))
+def test_sweeps_and_rounds_reach_the_same_fixed_point(case, qty, scale):
+    layout, _, fills, grid_free = case
+    grid = SlotGrid(grid_free, layout.slots)
+    reward = slot_rewards(layout_capacity(layout) - np.array(fills, dtype=np.int64), qty, scale)
+    by_rounds = np.full((grid.n_states, 4), lower_bound(grid))
+    by_sweeps = by_rounds.copy()
+    settle(grid, by_rounds, reward, grid.free_states)
+    sweep(grid, by_sweeps, reward)
+    assert np.array_equal(by_rounds[grid.free_states], by_sweeps[grid.free_states])
+    v = by_sweeps.max(axis=1)
+    assert np.array_equal(grid.targets(grid.free_states, v, reward), by_sweeps[grid.free_states])  # consistent
+
+
+def layout_capacity(layout) -> np.ndarray:
+    return np.array([s.capacity for s in layout.slots], dtype=np.int64)
 
 
 # --- runs, determinism ------------------------------------------------------------

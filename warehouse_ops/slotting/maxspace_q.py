@@ -8,16 +8,16 @@ drives by the run's routing policy (with ``astar`` a shortest path too).
 **Online learning.** The reward of storing in a slot is its current free
 space times the table's ``space_reward``, and a slot without room for the
 delivery is an obstacle (``WALL``), so the rewards change with every
-put-away, pick and delivery size. Before each decision the table takes
-Q-updates for what changed since the last one (:func:`qgrid.settle`: the
-paper's update with alpha = 1 over the known, deterministic grid, from the
-changed slots outwards, until no value moves), so it decides on a table that
-is exact for the stock of that moment. A slot that lost reward first has the
-states whose greedy route led into it reset to a lower bound
-(:func:`qgrid.basin`), so their values rise again to the truth instead of
-crawling down from a stale one. The trained table is the starting point; if
-it is far off (trained on other stock), the updates start again from the
-lower bound, which always converges.
+put-away, pick and delivery size. Before each decision the table takes the
+paper's Q-update, with alpha = 1 over the known, deterministic grid, until it
+is consistent with the rewards of that moment (:func:`qgrid.sweep`), so it
+decides on a table that is exact for the current stock. A slot whose reward
+fell first has the states whose greedy route led into it reset to a lower
+bound (:func:`qgrid.basin`); every other value is still right or too low, and
+from below the sweeps need only a few rounds. At the start of a run the
+trained table is made consistent with the run's stock by rounds of the same
+update (:func:`qgrid.settle`); if it is too far off for that (trained on
+other stock), the updates start from the lower bound instead.
 
 It never chooses a full or unreachable slot: the route is a chain of real
 moves from the dock, it can only end in a slot through that slot's access
@@ -31,7 +31,7 @@ from ..errors import InputError
 from ..layout import Cell
 from .base import SlotContext, register
 from .qfile import load_qtable
-from .qgrid import SlotGrid, basin, lower_bound, settle, slot_rewards
+from .qgrid import SlotGrid, basin, lower_bound, settle, slot_rewards, sweep
 
 
 @register("maxspace-q")
@@ -49,21 +49,13 @@ class MaxSpaceQ:
         self.q = table.q
         self.reward = slot_rewards(table.free, 1, self.space_reward)
         self.low = lower_bound(self.grid)
-        self.restarts = 0
-        self.rounds = 0
         self.route: list[Cell] = []
-        self._settle(self.grid.free_states)
-
-    def _settle(self, states: np.ndarray) -> None:
-        """Q-updates from *states* until consistent; from the lower bound if that does not converge in time.
-
-        ``rounds`` counts the rounds of the last update, ``restarts`` the starts from the lower bound.
-        """
-        self.rounds = settle(self.grid, self.q, self.reward, states, max_rounds=len(self.grid.free_states))
-        if self.rounds is None:
-            self.restarts += 1
+        self.rounds = settle(self.grid, self.q, self.reward, self.grid.free_states,
+                             max_rounds=len(self.grid.free_states))
+        self.cold_start = self.rounds is None  # too far off to settle in time: start from the lower bound
+        if self.cold_start:
             self.q[:] = self.low
-            self.rounds = settle(self.grid, self.q, self.reward, self.grid.free_states)
+            self.rounds = sweep(self.grid, self.q, self.reward)
 
     def learn(self, reward: np.ndarray) -> None:
         """Take the Q-updates that make the table consistent with the slots' new rewards."""
@@ -71,14 +63,11 @@ class MaxSpaceQ:
         self.rounds = 0
         if not changed.size:
             return
-        states = [self.grid.access[changed]]
         lower = changed[reward[changed] < self.reward[changed]]
         if lower.size:
-            stale = basin(self.grid, self.q, lower)
-            self.q[stale] = self.low
-            states += [stale, self.grid.predecessors(stale)]
+            self.q[basin(self.grid, self.q, lower)] = self.low
         self.reward = reward
-        self._settle(np.concatenate(states))
+        self.rounds = sweep(self.grid, self.q, reward)
 
     def choose(self, sku: str, qty: int, origin: Cell) -> int | None:
         free = self.ctx.storage.free_space()

@@ -52,6 +52,7 @@ class SlotGrid:
     def __init__(self, free: np.ndarray, slots: Sequence[Slot]):
         h, w = free.shape
         self.height, self.width = h, w
+        self.free = free.copy()
         n = h * w
         self.kind = np.full((n, 4), BUMP, dtype=np.int8)
         self.next = np.full((n, 4), -1, dtype=np.int64)
@@ -190,6 +191,56 @@ def settle(grid: SlotGrid, q: np.ndarray, slot_reward: np.ndarray, states: np.nd
         active = grid.predecessors(changed)
         rounds += 1
     return rounds
+
+
+def sweep(grid: SlotGrid, q: np.ndarray, slot_reward: np.ndarray) -> int:
+    """Q-updates in sweeps until the table is consistent with *slot_reward*, from a table at or below the truth;
+    the rounds it took.
+
+    The same update with alpha = 1 as :func:`settle`, in Gauss-Seidel order
+    (fast sweeping): each round passes along every row left to right and right
+    to left, then along every column both ways, and a pass carries a value
+    along a whole run of free cells at once (a running maximum, vectorised), so
+    a round settles every route with one more turn. From below, values only
+    rise, so every pass may keep the better of old and new (GAMMA = 1 and
+    STEP = -1 per cell). Then every Q-value is set to its target once.
+    """
+    free = grid.free
+    v = np.where(free.ravel(), np.maximum(q.max(axis=1), _terminal_values(grid, slot_reward)), -np.inf)
+    v = v.reshape(free.shape)
+    rounds = 0
+    while rounds < len(grid.free_states):  # each round settles at least one more cell of every route
+        rounds += 1
+        old = v
+        v = _run_pass(v, free)
+        v = _run_pass(v[:, ::-1], free[:, ::-1])[:, ::-1]
+        v = _run_pass(v.T, free.T).T
+        v = _run_pass(v.T[:, ::-1], free.T[:, ::-1])[:, ::-1].T
+        if np.array_equal(v, old):
+            break
+    v = np.where(free, v, WALL).ravel()  # blocked states only ever bump
+    q[:] = grid.targets(np.arange(grid.n_states), v, slot_reward)
+    return rounds
+
+
+def _terminal_values(grid: SlotGrid, slot_reward: np.ndarray) -> np.ndarray:
+    """Each state's best target among its actions that end the episode (bump or store); -inf if none."""
+    stored = np.append(slot_reward, -np.inf)[grid.slot]
+    return np.where(grid.kind == BUMP, WALL, np.where(grid.kind == STORE, stored, -np.inf)).max(axis=1)
+
+
+def _run_pass(v: np.ndarray, free: np.ndarray) -> np.ndarray:
+    """v(x) = max(v(x), v(x') + STEP (x - x')) for x' left of x in the same run of free cells, on every row.
+
+    A running maximum of v(x) - STEP x, kept inside each run by adding an
+    offset per run larger than any difference of values (whole numbers, so
+    the sums are exact).
+    """
+    x = np.arange(v.shape[1])
+    span = 4.0 * (np.abs(v[free]).max(initial=0.0) + v.shape[1] + 1.0)
+    offset = np.cumsum(~free, axis=1) * span
+    best = np.maximum.accumulate(np.where(free, v - STEP * x, -np.inf) + offset, axis=1)
+    return np.where(free, best - offset + STEP * x, -np.inf)
 
 
 def basin(grid: SlotGrid, q: np.ndarray, slots: np.ndarray) -> np.ndarray:
