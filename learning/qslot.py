@@ -55,7 +55,7 @@ class Args:
     """start each episode on a uniformly random free cell instead of the dock (off: the paper's fixed start,
     which learns faster on the 12x12 map with optimistic values; measured in the README)"""
     space_reward: float = 0.0
-    """reward per free place of the slot the object is stored in; 0 = auto: 1 (Table III: 100 for a hundred
+    """reward per free place of the slot the object is stored in, a whole number (values stay exact); 0 = auto: 1 (Table III: 100 for a hundred
     places) when that already makes the emptiest slot worth more than any route from a dock to a slot, else
     1 + the longest such route (in moves), so that one free place outweighs any detour: the paper's goal,
     "the most space, by the shortest path", on any map"""
@@ -70,8 +70,8 @@ def check_args(args: Args) -> None:
         if not (0 <= lo <= hi <= 1 and 0 < decay <= 1):
             raise ValueError(f"{name}: need 0 <= {name}_end <= {name}_start <= 1 and 0 < {name}_decay <= 1, "
                              f"got end {lo}, start {hi}, decay {decay}")
-    if args.space_reward < 0:
-        raise ValueError(f"space_reward: must be positive, or 0 for auto, got {args.space_reward}")
+    if args.space_reward < 0 or args.space_reward != int(args.space_reward):
+        raise ValueError(f"space_reward: must be a whole number > 0, or 0 for auto, got {args.space_reward}")
 
 
 def auto_space_reward(env: SlottingEnv) -> float:

@@ -271,6 +271,7 @@ def test_corrupt_tables_exit_2(capsys, tmp_path, saved, content, match):
     (lambda m: {**m, "policy": "dqn"}, "key policy: expected 'maxspace-q'"),
     (lambda m: {**m, "state": {k: v for k, v in m["state"].items() if k != "grid_hash"}}, "missing grid_hash"),
     (lambda m: {**m, "state": {**m["state"], "space_reward": -1}}, "key state.space_reward"),
+    (lambda m: {**m, "state": {**m["state"], "space_reward": 0.5}}, "expected a whole number"),
     (lambda m: {**m, "state": {**m["state"], "width": 13}}, "key state.width: this layout needs 12"),
     (lambda m: {**m, "state": {**m["state"], "grid_hash": "0" * 64}}, "trained on another layout"),
 ])

@@ -164,7 +164,7 @@ def test_train_slotting_writes_every_file(tmp_path, capsys):
 
 @pytest.mark.parametrize("arg, match", [
     ("gamma=0.9", "KEY one of"), ("alpha_start=fast", "expected float"), ("episodes=1.5", "expected int"),
-    ("epsilon_start=0.001", "epsilon: need 0 <= epsilon_end <= epsilon_start"), ("space_reward=-1", "space_reward"),
+    ("epsilon_start=0.001", "epsilon: need 0 <= epsilon_end <= epsilon_start"), ("space_reward=-1", "space_reward"), ("space_reward=2.5", "a whole number"),
 ])
 def test_bad_training_args_exit_2(capsys, tmp_path, arg, match):
     err = bad_input(capsys, "train", "slotting", "--scenario", PAPER, "--out", tmp_path / "x", "--arg", arg)

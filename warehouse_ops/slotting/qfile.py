@@ -75,8 +75,8 @@ def read_meta(folder: str | Path) -> dict:
         if type(state[key]) is not int or state[key] < 0:
             raise InputError(f"{path}: key state.{key}: expected a whole number >= 0, got {state[key]!r}")
     sr = state["space_reward"]
-    if isinstance(sr, bool) or not isinstance(sr, (int, float)) or not np.isfinite(sr) or sr <= 0:
-        raise InputError(f"{path}: key state.space_reward: expected a positive number, got {sr!r}")
+    if isinstance(sr, bool) or not isinstance(sr, (int, float)) or not np.isfinite(sr) or sr <= 0 or sr != int(sr):
+        raise InputError(f"{path}: key state.space_reward: expected a whole number > 0, got {sr!r}")
     if state["actions"] != list(ACTIONS):
         raise InputError(f"{path}: key state.actions: expected {list(ACTIONS)}, got {state['actions']!r}")
     return meta
