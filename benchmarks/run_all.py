@@ -12,6 +12,7 @@ import pogema_speed  # noqa: E402
 import reserve_vs_astar  # noqa: E402
 import sim_speed  # noqa: E402
 import slotting_speed  # noqa: E402
+import sweep_speed  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -28,6 +29,8 @@ def main(argv: list[str] | None = None) -> None:
     slotting_speed.main(quick)
     print("== lifelong MAPF: wfi_warehouse vs published POGEMA results ==", flush=True)
     lifelong.main(quick)
+    print("== sweep: medium.yaml over robot counts, serial vs Ray with 2 workers ==", flush=True)
+    sweep_speed.main(quick)
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""``--arg KEY=VALUE`` overrides of a trainer's ``Args`` dataclass, each checked against its field's type."""
+"""``--arg KEY=VALUE`` overrides of a training Args dataclass, checked against each field's type."""
 from __future__ import annotations
 
 import typing
@@ -9,8 +9,8 @@ import yaml
 from warehouse_ops.errors import InputError
 
 
-def parse_args(overrides: list[str], base):
-    """The dataclass *base* with ``KEY=VALUE`` overrides (YAML values), each checked against the field's type."""
+def parse_overrides(overrides: list[str], base):
+    """*base* (an Args dataclass) with ``KEY=VALUE`` overrides (YAML values); bad keys or types are input errors."""
     args = base
     hints = typing.get_type_hints(type(base))
     names = [f.name for f in fields(base)]

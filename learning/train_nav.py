@@ -16,7 +16,7 @@ from warehouse_ops.distances import DistanceMaps
 from warehouse_ops.errors import InputError
 from warehouse_ops.layout import Layout
 
-from .arguments import parse_args
+from .arguments import parse_overrides
 from .checkpoints import load_checkpoint, save_checkpoint
 from .dqn import Args, greedy_path, train
 from .envs import NavEnv
@@ -39,6 +39,11 @@ class NavTraining:
             return None
         hit = self.curves[self.curves[column] >= 1] if column == "optimal_cells" else self.curves[self.curves[column]]
         return int(hit["episode"].iloc[0]) if len(hit) else None
+
+
+def parse_args(overrides: list[str], base: Args | None = None) -> Args:
+    """Args with ``KEY=VALUE`` overrides (YAML values), each checked against the field's type."""
+    return parse_overrides(overrides, base or Args())
 
 
 def train_nav(scenario, layout: Layout, folder: Path, episodes: int | None = None,

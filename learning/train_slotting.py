@@ -19,7 +19,7 @@ from warehouse_ops.errors import InputError
 from warehouse_ops.layout import Cell, Layout
 from warehouse_ops.slotting.qfile import save_qtable, state_spec
 
-from .arguments import parse_args
+from .arguments import parse_overrides
 from .qslot import Args, auto_space_reward, check_args, greedy_route, is_best, train
 from .slotting_env import SlottingEnv
 
@@ -62,7 +62,7 @@ def shortest_to_best(env: SlottingEnv) -> int:
 def train_slotting(scenario, layout: Layout, folder: Path, episodes: int | None = None,
                    overrides: list[str] | None = None, progress: bool = False) -> SlotTraining:
     """Train on *layout* at the scenario's seed and write every output into *folder*."""
-    args = parse_args(overrides or [], Args(seed=scenario.seed))
+    args = parse_overrides(overrides or [], Args(seed=scenario.seed))
     if episodes is not None:
         args = replace(args, episodes=episodes)
     if args.episodes < 1:

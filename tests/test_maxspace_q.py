@@ -296,3 +296,16 @@ def test_a_table_of_another_layout_is_an_input_error(paper_policy):
     layout = parse_layout_text(text, slot_capacity=10)
     with pytest.raises(InputError, match="key state.grid_hash: .* the table was trained on another layout"):
         make_slotter("maxspace-q", context(layout), str(paper_policy))
+
+
+def test_compare_trains_maxspace_q_on_the_fly_and_caches_it(tiny_scenario, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    argv = ["compare", tiny_scenario, "--routing", "astar", "--slotting", "emptiest,maxspace-q",
+            "--replications", 2, "--out", tmp_path / "cmp", "--set", "duration_s=200"]
+    code, _, err = run_cli(capsys, *argv)
+    assert code == 0, err
+    kpis = pd.read_csv(tmp_path / "cmp" / "kpis.csv")
+    assert kpis["slotting"].tolist() == ["emptiest", "emptiest", "maxspace-q", "maxspace-q"]
+    assert (kpis.loc[kpis["slotting"] == "maxspace-q", "putaways"] > 0).all()
+    cached = list((tmp_path / "reports" / ".policies").glob("slotting-tiny-*"))
+    assert len(cached) == 1 and (cached[0] / QTABLE).is_file()

@@ -56,6 +56,8 @@ class World:
         self.traffic = Traffic(self.env, log, safety.protective_distance, safety.stop, safety.recheck_s)
         if hasattr(self.router, "observe"):
             self.router.observe(self.traffic.holder)
+        if getattr(self.router, "stepwise", False):
+            self.router.bind(self.env, self.traffic.holder, self.traffic.humans)
         self.station_cells = {s.id: simpy.Store(self.env) for s in layout.stations}
         for s in layout.stations:
             self.station_cells[s.id].items.extend(s.cells)
@@ -93,7 +95,7 @@ class World:
             if getattr(self.router, "timed", False):
                 self.router.hold(robot.name, home, 0)
             self.env.process(chase_goals(robot, self.goals) if self.goals else robot.run())
-        self._start_humans(set(homes))
+        self.start_humans(set(homes))
         self.source.start()
 
     def _stock_slots(self) -> None:
@@ -108,7 +110,7 @@ class World:
                 self.storage.stock(i, skus[i], qty)
                 log.add(0.0, "stock", None, *slot.access, slot=slot.id, qty=qty, sku=skus[i])
 
-    def _start_humans(self, taken: set[Cell]) -> None:
+    def start_humans(self, taken: set[Cell]) -> None:
         """Place humans on random free cells of their areas (zones, else the floor) and start their walks."""
         cfg = self.config.humans
         n = cfg.count
