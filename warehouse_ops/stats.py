@@ -110,6 +110,8 @@ def replications_needed(std: float, half_width: float, confidence: float = 0.95,
 
     z = t_quantile(confidence, 10 ** 9)
     low = max(start, 2, math.ceil((z * std / half_width) ** 2) - 1)  # t > z: no n below this suffices
+    if low > MAX_REPLICATIONS:  # a difference tiny against its spread (t's ppf fails on huge integers)
+        return None
     high = low
     while not enough(high):  # the half-width falls with n: double, then bisect
         if high > MAX_REPLICATIONS:
