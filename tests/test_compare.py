@@ -122,7 +122,6 @@ def test_a_row_of_kpis_csv_is_reproduced_by_run_with_its_seed(tiny_scenario, tmp
     (["--routing", "astar,"], "an empty policy name"),
     (["--routing", "astar,astar"], "astar given twice"),
     (["--routing", "astar", "--slotting", "emptiest,nope"], "--slotting: unknown slotting policy 'nope'"),
-    (["--routing", "astar", "--slotting", "maxspace-q"], "'maxspace-q' is not in this version yet"),
     (["--routing", "astar", "--replications", "1"], "--replications: at least 2"),
     (["--routing", "astar", "--executor", "dask"], "invalid choice: 'dask'"),
     (["--routing", "astar", "--set", "robots.count=-1"], "robots.count"),

@@ -41,6 +41,7 @@ LEARNED: dict[str, Learned] = {
 TRAINERS: dict[str, str] = {
     "nav": "learning.train_nav:train_nav",
     "multi": "learning.train_multi:train_multi",
+    "slotting": "learning.train_slotting:train_slotting",
 }
 
 
