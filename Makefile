@@ -8,7 +8,7 @@ STAMP := $(VENV)/.installed
 
 # make demo compares these (the first routing and slotting policies are the baseline); add learned ones here.
 DEMO_ROUTING ?= astar,astar-reserve,qtables
-DEMO_SLOTTING ?= emptiest,closest-open,random,abc
+DEMO_SLOTTING ?= emptiest,closest-open,random,abc,maxspace-q
 DEMO_REPLICATIONS ?= 5
 
 $(STAMP): pyproject.toml Makefile

@@ -89,8 +89,15 @@ class Robot:
             queue = w.queue_cells[task.station.id]
             spot = yield queue.get()  # the dispatch cap keeps one free for every robot that waits
             yield from self.travel(spot, until=get)
-            if self.cell == spot and not get.triggered:
-                yield get
+            while self.cell == spot and not get.triggered:
+                # standing in the queue, it makes way for anyone who waits for its cell
+                # (a served robot leaving the station, say), then comes back
+                nudge = w.traffic.park(self.name)
+                yield get | nudge
+                w.traffic.unpark(self.name)
+                if not get.triggered:
+                    yield from self.step_aside(until=get)
+                    yield from self.travel(spot, until=get)
             queue.put(spot)
         cell = yield get
         yield from self.travel(cell)
@@ -250,5 +257,7 @@ class Robot:
             if moved:
                 self.left_cell()
                 yield w.env.timeout(1.0 / w.config.robots.speed)
+                return
+            if until is not None and until.triggered:
                 return
         yield w.env.timeout(w.config.robots.patience_s * float(self.rng.uniform(0.5, 1.5)))
