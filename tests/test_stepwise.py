@@ -88,3 +88,22 @@ def test_plan_rolls_the_policy_out_alone_and_fails_past_its_budget():
     assert Teleport(layout, d).plan((1, 1), (5, 3)) is None
     # the roll-out never enters an avoided cell: a blind policy that keeps choosing it does not arrive
     assert Descend(layout, d).plan((1, 1), (5, 1), avoid=frozenset([(3, 1)])) is None
+
+
+class Stand(StepwiseRouter):
+    """Test policy: always stays where it is."""
+
+    def choose(self, asks):
+        return [ask.cell for ask in asks]
+
+
+def test_standing_ticks_count_as_waiting_once_per_run(policy):
+    result, layout = demo_run(policy(Stand), duration=300)
+    df = result.frame
+    first = df[df["event"] == "policy_fallback"].iloc[0]
+    robot = df[df["agent"] == first["agent"]]
+    before = robot[robot.index < first.name]
+    events = list(before["event"].astype(str))
+    assert events[-1] == "wait" and events[-2] != "wait"  # one wait for the whole run of standing ticks
+    assert first["t"] - before["t"].iloc[-1] >= Stand.budget_slack - 1  # ... that lasted the step budget
+    assert result.kpis["wait_s"] >= first["t"] - before["t"].iloc[-1] - 1e-9

@@ -201,11 +201,14 @@ class Robot:
 
         The safety layer refuses a chosen move into a taken cell (the robot
         stays a tick, logged ``blocked``); so is a choice that is not a free
-        neighbour.
+        neighbour. A tick the robot stands, by choice or refused, is logged
+        ``wait`` (once per run of standing ticks), so ``wait_s`` counts it as
+        it counts the planners' waits.
         """
         w = self.world
         env, router, traffic = w.env, w.router, w.traffic
         step_s = 1.0 / w.config.robots.speed
+        waiting = False
         for _ in range(router.step_budget(self.cell, goal)):
             if self.cell == goal or (until is not None and until.triggered):
                 return
@@ -213,12 +216,17 @@ class Robot:
             if tick * step_s > env.now:
                 yield env.timeout(tick * step_s - env.now)
             nxt = yield router.decide(self.name, self.cell, goal)
-            if nxt != self.cell:
-                if nxt in w.layout.neighbours(self.cell) and traffic.step(self.name, nxt):
-                    self.left_cell()
-                else:
-                    x, y = self.cell
+            x, y = self.cell
+            if nxt != self.cell and nxt in w.layout.neighbours(self.cell) and traffic.step(self.name, nxt):
+                self.left_cell()
+                waiting = False
+            else:
+                if nxt != self.cell:
                     w.log.add(env.now, "blocked", self.name, x, y, other=traffic.holder.get(nxt))
+                    waiting = False
+                if not waiting:
+                    w.log.add(env.now, "wait", self.name, x, y, other=traffic.holder.get(nxt))
+                    waiting = True
             yield env.timeout(step_s)
         if self.cell != goal and (until is None or not until.triggered):
             x, y = self.cell
