@@ -1,12 +1,19 @@
 """Safe save and load of a trained navigation DQN: ``model.pt`` (weights) and ``policy.json`` (what they are).
 
 ``policy.json`` holds ``decision`` ("routing"), ``policy`` ("dqn"), ``version``,
-``args`` (the training :class:`~learning.dqn.Args`), ``network`` (its sizes) and
-``observation`` (shape, map size, mode, start, goal and a hash of the free
-grid). Loading reads the weights with ``torch.load(weights_only=True)`` (no
-code runs from the file) and checks both files against each other and, when
-given, against the environment; any mismatch is an
-:class:`~warehouse_ops.errors.InputError` naming the file (exit 2).
+``args`` (the training Args), ``network`` (its sizes) and ``observation``:
+
+* mode ``paper`` (:class:`~learning.envs.NavEnv`): shape, map size, mode,
+  start, goal and a hash of the free grid (the policy only works there);
+* mode ``goal`` (a routing policy): the egocentric view's spec
+  (:meth:`~warehouse_ops.routing.egocentric.ViewSpec.to_json`) and
+  ``trained_on`` (the training map's size, hash and source, for the record:
+  the inputs are local, so the policy runs on any map).
+
+Loading reads the weights with ``torch.load(weights_only=True)`` (no code runs
+from the file) and checks both files against each other and against what the
+caller needs; any mismatch is an :class:`~warehouse_ops.errors.InputError`
+naming the file (exit 2).
 """
 from __future__ import annotations
 
@@ -21,11 +28,15 @@ from warehouse_ops import __version__
 from warehouse_ops.errors import InputError
 from warehouse_ops.outputs import write_json
 
+from warehouse_ops.layout import Layout
+from warehouse_ops.routing.egocentric import ACTIONS, ViewSpec
+
 from .dqn import Args, QNetwork
 from .envs import NavEnv
 
 MODEL, META = "model.pt", "policy.json"
-SPEC_KEYS = ("shape", "height", "width", "mode", "layout_hash")  # must match the env's to use a policy there
+SPEC_KEYS = ("mode", "shape", "height", "width", "layout_hash")  # must match the env's to use a policy there
+GOAL_SPEC_KEYS = ("shape", "mode", "kind", "radius", "channels", "neighbour_features", "goal_features")
 
 
 def layout_hash(free) -> str:
@@ -42,14 +53,25 @@ def observation_spec(env: NavEnv) -> dict:
 
 
 def save_checkpoint(folder: str | Path, model: QNetwork, args: Args, env: NavEnv) -> None:
-    """Write ``model.pt`` and ``policy.json`` into *folder*."""
+    """Write ``model.pt`` and ``policy.json`` of a paper-mode policy into *folder*."""
+    _save(folder, model, args, observation_spec(env))
+
+
+def save_routing_policy(folder: str | Path, model: QNetwork, args, spec: ViewSpec, layout: Layout) -> None:
+    """Write ``model.pt`` and ``policy.json`` of a goal-conditioned routing policy into *folder*."""
+    trained_on = {"height": layout.height, "width": layout.width, "layout_hash": layout_hash(layout.free),
+                  "source": layout.source}
+    _save(folder, model, args, spec.to_json() | {"trained_on": trained_on})
+
+
+def _save(folder: str | Path, model: QNetwork, args, observation: dict) -> None:
     folder = Path(folder)
     torch.save(model.state_dict(), folder / MODEL)
     first, last = model.net[0], model.net[-1]
     write_json(folder / META, {
         "decision": "routing", "policy": "dqn", "version": __version__, "args": asdict(args),
         "network": {"n_obs": first.in_features, "n_actions": last.out_features, "hidden": first.out_features},
-        "observation": observation_spec(env),
+        "observation": observation,
     })
 
 
@@ -67,7 +89,9 @@ def read_meta(folder: str | Path) -> dict:
         raise InputError(f"{path}: expected a JSON object")
     if meta.get("policy") != "dqn":
         raise InputError(f"{path}: key policy: expected 'dqn', got {meta.get('policy')!r}")
-    for key, sub in (("network", ("n_obs", "n_actions", "hidden")), ("observation", SPEC_KEYS)):
+    obs = meta.get("observation")
+    spec_keys = GOAL_SPEC_KEYS if isinstance(obs, dict) and obs.get("mode") == "goal" else SPEC_KEYS
+    for key, sub in (("network", ("n_obs", "n_actions", "hidden")), ("observation", spec_keys)):
         part = meta.get(key)
         missing = [k for k in sub if not isinstance(part, dict) or k not in part]
         if missing:
@@ -100,6 +124,28 @@ def load_checkpoint(folder: str | Path, env: NavEnv | None = None) -> tuple[QNet
     meta = read_meta(folder)
     if env is not None:
         check_spec(meta, env, folder / META)
+    return _load_weights(folder, meta), meta
+
+
+def load_routing_policy(folder: str | Path) -> tuple[QNetwork, ViewSpec]:
+    """The Q-network (eval mode) and view spec of a goal-conditioned routing policy folder."""
+    folder = Path(folder)
+    meta = read_meta(folder)
+    where = folder / META
+    obs = meta["observation"]
+    if obs["mode"] != "goal":
+        raise InputError(f"{where}: key observation.mode: {obs['mode']!r} policies drive to the one goal of the "
+                         f"map they were trained on; routing needs a goal-conditioned policy "
+                         f"('warehouse-ops train nav --arg mode=goal')")
+    spec = ViewSpec.from_json(obs, str(where))
+    if meta["network"]["n_actions"] != len(ACTIONS):
+        raise InputError(f"{where}: key network.n_actions: a routing policy has {len(ACTIONS)} actions "
+                         f"({', '.join(ACTIONS)}), got {meta['network']['n_actions']}")
+    return _load_weights(folder, meta), spec
+
+
+def _load_weights(folder: Path, meta: dict) -> QNetwork:
+    """The network of ``policy.json`` with the weights of ``model.pt``, checked to fit."""
     path = folder / MODEL
     if not path.is_file():
         raise InputError(f"{path}: missing (the weights of the policy in {folder / META})")
@@ -115,4 +161,4 @@ def load_checkpoint(folder: str | Path, env: NavEnv | None = None) -> tuple[QNet
     except (RuntimeError, TypeError, KeyError, AttributeError) as err:
         reason = str(err).strip().splitlines()[0]
         raise InputError(f"{path}: the weights do not fit the network in {META} ({reason[:200]})") from None
-    return model.eval(), meta
+    return model.eval()

@@ -34,6 +34,8 @@ from .envs import NavEnv
 class Args:
     seed: int = 1
     """root seed: numpy SeedSequence(seed) is spawned into the start-cell, exploration, replay, torch and env streams"""
+    mode: Literal["paper", "goal"] = "paper"
+    """paper: this fixed-goal DQN of the paper; goal: the goal-conditioned routing policy (see GoalArgs)"""
     episodes: int = 500
     """most epochs to train (the paper: 500; one epoch = one episode)"""
     gamma: float = 0.90
@@ -122,6 +124,27 @@ class ReplayMemory:
         idx = self.rng.choice(self.size, size=min(n, self.size), replace=False)
         arrays = (self.obs, self.actions, self.rewards, self.next_obs, self.dones)
         return tuple(torch.from_numpy(a[idx]) for a in arrays)
+
+
+def td_update(q_net: nn.Module, target_net: nn.Module, optimizer, batch: tuple, gamma: float, double_dqn: bool,
+              loss_fn) -> float:
+    """One gradient step of *q_net* on a minibatch towards y = r + gamma max_a Q_target(s', a) (y = r at a
+    terminal state); with *double_dqn* the online network picks the action and the target network values it.
+    Returns the loss."""
+    b_obs, b_act, b_rew, b_next, b_done = batch
+    with torch.no_grad():
+        if double_dqn:
+            best = q_net(b_next).argmax(dim=1, keepdim=True)
+            next_q = target_net(b_next).gather(1, best).squeeze(1)
+        else:
+            next_q = target_net(b_next).max(dim=1).values
+        y = b_rew + gamma * next_q * (1.0 - b_done)
+    q = q_net(b_obs).gather(1, b_act.unsqueeze(1)).squeeze(1)
+    loss = loss_fn(q, y)
+    optimizer.zero_grad()
+    loss.backward()
+    optimizer.step()
+    return loss.item()
 
 
 def linear_schedule(start_e: float, end_e: float, duration: int, t: int) -> float:
@@ -216,20 +239,8 @@ def train(args: Args, env: NavEnv, progress: bool = False,
             memory.add(obs, action, reward, next_obs, float(terminated))
             obs, total, done, step = next_obs, total + reward, terminated or truncated, step + 1
 
-            b_obs, b_act, b_rew, b_next, b_done = memory.sample(args.batch_size)
-            with torch.no_grad():
-                if args.double_dqn:
-                    best = q_net(b_next).argmax(dim=1, keepdim=True)
-                    next_q = target_net(b_next).gather(1, best).squeeze(1)
-                else:
-                    next_q = target_net(b_next).max(dim=1).values
-                y = b_rew + args.gamma * next_q * (1.0 - b_done)
-            q = q_net(b_obs).gather(1, b_act.unsqueeze(1)).squeeze(1)
-            loss = F.mse_loss(q, y)
-            optimizer.zero_grad()
-            loss.backward()
-            optimizer.step()
-            losses.append(loss.item())
+            batch = memory.sample(args.batch_size)
+            losses.append(td_update(q_net, target_net, optimizer, batch, args.gamma, args.double_dqn, F.mse_loss))
             if args.target_network and step % args.target_sync_steps == 0:
                 target_net.load_state_dict(q_net.state_dict())
 

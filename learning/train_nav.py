@@ -1,7 +1,11 @@
 """``warehouse-ops train nav``: train the navigation DQN on a scenario's grid and write its files.
 
-Into the folder: ``model.pt`` and ``policy.json`` (the checkpoint),
-``curves.csv`` (one row per epoch) and ``report.html`` (the training report).
+``--arg mode=paper`` (the default) trains the paper's fixed-goal DQN
+(:mod:`learning.dqn`); ``--arg mode=goal`` a goal-conditioned routing policy
+(:mod:`learning.goal_dqn`) for ``--routing dqn``. Into the folder: ``model.pt``
+and ``policy.json`` (the checkpoint), ``curves.csv`` (one row per epoch, or
+per trip in goal mode), ``evals.csv`` (goal mode: the greedy evaluations) and
+``report.html`` (the training report).
 """
 from __future__ import annotations
 
@@ -42,11 +46,11 @@ class NavTraining:
         return int(hit["episode"].iloc[0]) if len(hit) else None
 
 
-def parse_args(overrides: list[str], base: Args | None = None) -> Args:
-    """Args with ``KEY=VALUE`` overrides (YAML values), each checked against the field's type."""
+def parse_args(overrides: list[str], base=None):
+    """*base* (default ``Args()``) with ``KEY=VALUE`` overrides (YAML values), each checked against the field's type."""
     args = base or Args()
-    hints = typing.get_type_hints(Args)
-    names = [f.name for f in fields(Args)]
+    hints = typing.get_type_hints(type(args))
+    names = [f.name for f in fields(args)]
     for item in overrides:
         key, sep, text = item.partition("=")
         key = key.strip()
@@ -75,6 +79,9 @@ def train_nav(scenario, layout: Layout, folder: Path, episodes: int | None = Non
 
     *init*: a checkpoint folder to start from (its map must be *layout*'s).
     """
+    if mode_of(overrides or []) == "goal":
+        from .train_routing import train_routing
+        return train_routing(scenario, layout, folder, episodes, overrides, progress, init)
     args = parse_args(overrides or [], Args(seed=scenario.seed))
     if episodes is not None:
         args = replace(args, episodes=episodes)
@@ -100,8 +107,8 @@ def train_nav(scenario, layout: Layout, folder: Path, episodes: int | None = Non
     curves.to_csv(folder / "curves.csv", index=False)
     from warehouse_ops.report.training import write_training_report
     last = curves.iloc[-1]
-    meta = {"policy": "dqn (navigation)", "scenario": scenario.name, "seed": args.seed, "epochs": len(curves),
-            "steps": int(curves["steps"].sum()), "wall_time_s": wall, "version": __version__,
+    meta = {"mode": "paper", "policy": "dqn (navigation)", "scenario": scenario.name, "seed": args.seed,
+            "epochs": len(curves), "steps": int(curves["steps"].sum()), "wall_time_s": wall, "version": __version__,
             "solved_rule": args.solved, "solved_epoch": result.solved_epoch, "reached": path[-1] == env.goal,
             "path_moves": len(path) - 1, "shortest": result.shortest,
             "optimal_cells": float(last["optimal_cells"])}
@@ -110,8 +117,20 @@ def train_nav(scenario, layout: Layout, folder: Path, episodes: int | None = Non
     return result
 
 
-def summary(name: str, result: NavTraining) -> str:
+def mode_of(overrides: list[str]) -> str:
+    """The ``mode`` the ``--arg`` overrides ask for (the last one wins; default paper)."""
+    mode = "paper"
+    for item in overrides:
+        key, sep, value = item.partition("=")
+        if sep and key.strip() == "mode":
+            mode = value.strip()
+    return mode
+
+
+def summary(name: str, result) -> str:
     """One line for the terminal."""
+    if not isinstance(result, NavTraining):
+        return result.summary(name)
     solved = (f"solved ({result.args.solved}) at epoch {result.solved_epoch}" if result.solved_epoch
               else f"not solved ({result.args.solved}) in {len(result.curves)} epochs")
     goal = "reaches the goal" if result.curves["greedy_win"].iloc[-1] else "does not reach the goal"

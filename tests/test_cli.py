@@ -238,8 +238,8 @@ def test_unknown_routing_name_in_the_file(tmp_path, tiny_text, capsys):
 
 
 def test_planned_routing_name(tmp_path, tiny_scenario, capsys):
-    err = bad_input(capsys, "run", tiny_scenario, "--out", tmp_path / "o", "--routing", "dqn")
-    assert "dqn" in err and "not in this version" in err
+    err = bad_input(capsys, "run", tiny_scenario, "--out", tmp_path / "o", "--routing", "qtables")
+    assert "qtables" in err and "not in this version" in err
 
 
 def test_unknown_slotting_name(tmp_path, tiny_scenario, capsys):

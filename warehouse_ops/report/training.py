@@ -31,8 +31,9 @@ def loss_figure(curves: pd.DataFrame, window: int) -> go.Figure:
                    yaxis_type="log" if log else "linear")
 
 
-def win_rate_figure(curves: pd.DataFrame, window: int) -> go.Figure:
-    """The paper's cumulative win rate, its moving average, and the greedy policy's share of optimal cells."""
+def win_rate_figure(curves: pd.DataFrame, window: int, evals: pd.DataFrame | None = None) -> go.Figure:
+    """The paper's cumulative win rate, its moving average, and the greedy policy's share of optimal cells
+    (or, for a routing policy, its evaluations' success share by episode)."""
     fig = go.Figure([
         go.Scatter(x=curves["episode"], y=curves["win_rate"], mode="lines", name="win rate Rate(k)",
                    line=dict(color="#2ca02c", width=2.5)),
@@ -42,6 +43,10 @@ def win_rate_figure(curves: pd.DataFrame, window: int) -> go.Figure:
     if "optimal_cells" in curves:
         fig.add_trace(go.Scatter(x=curves["episode"], y=curves["optimal_cells"], mode="lines",
                                  name="greedy: share of cells on a shortest path",
+                                 line=dict(color="#ff7f0e", width=1.5, dash="dot")))
+    if evals is not None and len(evals):
+        fig.add_trace(go.Scatter(x=evals["episode"], y=evals["success"], mode="lines+markers",
+                                 name="greedy alone: share of training pairs reached",
                                  line=dict(color="#ff7f0e", width=1.5, dash="dot")))
     return _layout(fig, xaxis_title="epoch", yaxis_title="share", yaxis_range=[0, 1.02])
 
@@ -67,17 +72,20 @@ def path_figure(free: np.ndarray, path: list[Cell], start: Cell, goal: Cell) -> 
 
 
 def training_figures(curves: pd.DataFrame, free: np.ndarray, path: list[Cell], start: Cell, goal: Cell,
-                     window: int) -> dict[str, Markup]:
+                     window: int, evals: pd.DataFrame | None = None) -> dict[str, Markup]:
     """The report's figures as HTML fragments, by name."""
     return {"loss": figure_html(loss_figure(curves, window)),
-            "win_rate": figure_html(win_rate_figure(curves, window)),
+            "win_rate": figure_html(win_rate_figure(curves, window, evals)),
             "path": figure_html(path_figure(free, path, start, goal))}
 
 
 def write_training_report(path: str | Path, curves: pd.DataFrame, free: np.ndarray, greedy: list[Cell],
-                          start: Cell, goal: Cell, meta: dict, args: dict) -> Path:
-    """Render ``training.html`` (meta facts, the Args table, three figures) and write it atomically."""
+                          start: Cell, goal: Cell, meta: dict, args: dict, evals: pd.DataFrame | None = None) -> Path:
+    """Render ``training.html`` (meta facts, the Args table, three figures) and write it atomically.
+
+    *evals* (a routing policy's evaluations: episode, success) adds a line to the win-rate figure.
+    """
     window = int(args.get("ma_window", 20))
     text = render_html("training.html", meta=meta, args=args,
-                       figures=training_figures(curves, free, greedy, start, goal, window), window=window)
+                       figures=training_figures(curves, free, greedy, start, goal, window, evals), window=window)
     return write_html_atomic(path, text)

@@ -16,13 +16,13 @@ class Router(Protocol):
         """Cells start..goal (both included) avoiding *avoid*, or None."""
 
 
-ROUTERS = Registry("routing", planned={"dqn": "issue 4", "qtables": "issue 6"})
+ROUTERS = Registry("routing", planned={"qtables": "issue 6"})
 register = ROUTERS.register
 
 
 def load_routers() -> Registry:
     """The registry with every built-in router imported."""
-    from . import astar, reserve  # noqa: F401  (registers)
+    from . import astar, learned, reserve  # noqa: F401  (registers)
     return ROUTERS
 
 

@@ -1,0 +1,259 @@
+"""A Gymnasium view of a running warehouse for goal-conditioned routing: one learner among robots and humans.
+
+:class:`GoalNavEnv` is not a second simulator: it runs the project's own
+:class:`~warehouse_ops.world.World` (SimPy) in lifelong mode, with ``robots``
+robots driving ``astar`` between random rack faces and ``humans`` people
+walking the scenario's walking model (``humans.model``), and adds one learner
+robot that holds cells in the same :class:`~warehouse_ops.traffic.Traffic`.
+Each ``step`` is one tick of the learner (``1 / robots.speed`` seconds): its
+move is applied as the simulator's safety layer would (a taken cell is
+refused), then the world runs to the next tick.
+
+An episode is one trip: the learner starts where the previous trip ended (a
+fresh world, from ``reset(seed=...)``, puts it on a random free cell) and gets
+a random goal; pairs (start, goal) in the held-out share (:func:`held_out`)
+are never drawn, so a policy can be tested on trips it never made.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from warehouse_ops.distances import DistanceMaps, components
+from warehouse_ops.errors import InputError
+from warehouse_ops.eventlog import EventLog
+from warehouse_ops.layout import Cell, Layout
+from warehouse_ops.routing.egocentric import ACTIONS, MOVES, EgocentricView, ViewSpec
+from warehouse_ops.routing.stepwise import Ask, StepwiseRouter
+from warehouse_ops.scenario import Scenario, scenario_from_dict
+from warehouse_ops.world import World
+
+LEARNER = "robot-learner"
+WAIT = ACTIONS.index("wait")
+HORIZON_S = 1e12  # the training world never ends by itself
+
+
+@dataclass(frozen=True)
+class Rewards:
+    """Reward terms of one tick (documented in the README)."""
+    goal: float = 0.0
+    """entering the goal (the episode ends)"""
+    progress: float = 0.25
+    """per cell of BFS distance to the goal gained (lost: the same, negative)"""
+    step: float = 0.25
+    """cost of every tick, moving or not"""
+    wall: float = 0.25
+    """a move into a wall, a rack or off the map (the robot stays)"""
+    blocked: float = 0.25
+    """a move into a cell another robot or a human holds (refused; the robot stays)"""
+    human: float = 0.1
+    """ending the tick within the protective distance of a human"""
+
+
+class DiscardLog(EventLog):
+    """An event log that keeps nothing: a training world needs no record."""
+
+    def add(self, *args, **kwargs) -> None:
+        """Drop the event."""
+
+    def move(self, *args, **kwargs) -> None:
+        """Drop the move."""
+
+
+def held_out(start: Cell, goal: Cell, share: float) -> bool:
+    """True if the pair (start, goal) is in the held-out *share* (a fixed hash of the four coordinates)."""
+    key = (((start[0] * 65536 + start[1]) * 65536 + goal[0]) * 65536 + goal[1]) & 0xFFFFFFFFFFFFFFFF
+    z = (key + 0x9E3779B97F4A7C15) & 0xFFFFFFFFFFFFFFFF  # splitmix64
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & 0xFFFFFFFFFFFFFFFF
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & 0xFFFFFFFFFFFFFFFF
+    z ^= z >> 31
+    return z / 2.0 ** 64 < share
+
+
+def main_region(layout: Layout) -> list[Cell]:
+    """Free cells of the largest 4-connected region, row-major (trips stay inside it)."""
+    label = components(layout.free)
+    biggest = int(np.bincount(label.ravel())[1:].argmax()) + 1
+    return [c for c in layout.free_cells if label[c[1], c[0]] == biggest]
+
+
+def sample_pairs(cells: list[Cell], holdout: float, n: int, rng: np.random.Generator, held: bool) -> list[tuple]:
+    """Up to *n* distinct (start, goal) pairs of *cells*, held out or not (rejection sampling)."""
+    pairs: dict[tuple, None] = {}
+    for _ in range(100 * n):
+        if len(pairs) == n:
+            break
+        s, g = cells[int(rng.integers(len(cells)))], cells[int(rng.integers(len(cells)))]
+        if s != g and held_out(s, g, holdout) == held:
+            pairs[(s, g)] = None
+    return list(pairs)
+
+
+def training_scenario(scenario: Scenario, robots: int, humans: int, seed: int) -> Scenario:
+    """The scenario as a training world: lifelong astar robots, *humans* on the whole floor, no orders."""
+    data = scenario.model_dump(mode="json", exclude_none=True)
+    data.update(seed=seed, duration_s=HORIZON_S, warmup_s=0.0)
+    data["robots"]["count"] = robots
+    data["humans"].update(count=humans, zones=[])
+    data["policies"]["routing"] = "astar"
+    orders = data["orders"]
+    if robots:
+        orders["mode"] = "lifelong"
+    else:
+        orders.update(mode="stream", outbound={**orders["outbound"], "rate_per_hour": 0.0, "profile": []},
+                      inbound={**orders["inbound"], "rate_per_hour": 0.0})
+    return scenario_from_dict(data, f"{scenario.source} (training world)", scenario.base_dir)
+
+
+class GoalNavEnv(gym.Env):
+    """The learner drives to random goals through a live warehouse; see the module docstring.
+
+    * observation: :class:`~warehouse_ops.routing.egocentric.EgocentricView` of the learner;
+    * actions: ``Discrete(5)``, north, south, west, east, wait (``ACTIONS``);
+    * reward per tick: see :class:`Rewards`;
+    * termination: the goal is reached; truncation: after the simulator's step
+      budget for the trip (3 x the shortest distance + 20 ticks), when a policy
+      in ``run`` would hand over to ``astar``.
+
+    ``info``: ``cell``, ``goal``, ``shortest`` (the trip's BFS length) and,
+    after a step, ``event`` (``"move"``, ``"wait"``, ``"wall"`` or
+    ``"blocked"``) and ``near_human`` (within the protective distance).
+    """
+
+    metadata = {"render_modes": ["ansi", "rgb_array"], "render_fps": 4}
+    CELL_PX = 12
+
+    def __init__(self, scenario: Scenario, layout: Layout, spec: ViewSpec = ViewSpec(), *, robots: int = 8,
+                 humans: int = 4, rewards: Rewards = Rewards(), holdout: float = 0.2,
+                 render_mode: str | None = None, distances: DistanceMaps | None = None):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
+        self.scenario, self.layout, self.view_spec = scenario, layout, spec
+        self.robots, self.humans, self.rewards, self.holdout = robots, humans, rewards, holdout
+        self.render_mode = render_mode
+        self.distances = distances or DistanceMaps(layout.free)
+        self.view = EgocentricView(layout.free, self.distances, spec)
+        self.cells = main_region(layout)
+        if len(self.cells) < 2:
+            raise InputError(f"{layout.source}: goal-conditioned navigation needs at least two connected free cells")
+        self.step_s = 1.0 / scenario.robots.speed
+        self.observation_space = spaces.Box(-1.0, 1.0, shape=(spec.size,), dtype=np.float32)
+        self.action_space = spaces.Discrete(len(ACTIONS))
+        self.world: World | None = None
+        self.goal: Cell = self.cells[0]
+        self.steps = self.budget = self.shortest = 0
+
+    @property
+    def cell(self) -> Cell:
+        return self.world.traffic.position[LEARNER]
+
+    def _new_world(self, start: Cell | None = None) -> None:
+        """A fresh lifelong world seeded from the env's generator, the learner on *start* or a random free cell."""
+        seed = int(self.np_random.integers(2 ** 31))
+        try:
+            world = World(training_scenario(self.scenario, self.robots, self.humans, seed), self.layout,
+                          DiscardLog(), None)
+            world.start()
+        except ValueError as err:
+            raise InputError(f"{self.layout.source}: training world: {err}") from None
+        spots = [c for c in self.cells if c not in world.traffic.holder]
+        if start is None:
+            start = spots[int(self.np_random.integers(len(spots)))]
+        elif start not in spots:
+            raise ValueError(f"start {start} must be a free cell of the main region that no agent holds")
+        world.traffic.place(LEARNER, start)
+        self.world = world
+
+    def draw_goal(self, start: Cell) -> Cell:
+        """A random goal in the main region, not *start*, the pair not held out."""
+        while True:
+            goal = self.cells[int(self.np_random.integers(len(self.cells)))]
+            if goal != start and not held_out(start, goal, self.holdout):
+                return goal
+
+    def observation(self) -> np.ndarray:
+        t = self.world.traffic
+        return self.view.observe([Ask(LEARNER, self.cell, self.goal)], t.holder, t.humans)[0]
+
+    def _info(self) -> dict:
+        return {"cell": self.cell, "goal": self.goal, "shortest": self.shortest}
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        """Start a trip from the learner's cell; with *seed*, in a fresh world.
+
+        ``options["goal"]`` sets the goal; ``options["start"]`` the learner's
+        cell, in a fresh world only (with *seed*, or at the first reset).
+        """
+        super().reset(seed=seed)
+        options = options or {}
+        fresh = seed is not None or self.world is None
+        if "start" in options and not fresh:
+            raise ValueError("options['start'] needs a fresh world: reset with a seed")
+        if fresh:
+            self._new_world(tuple(options["start"]) if "start" in options else None)
+        goal = options.get("goal")
+        if goal is not None:
+            goal = tuple(goal)
+            if goal not in self.cells or goal == self.cell:
+                raise ValueError(f"goal {goal} must be a free cell of the main region other than {self.cell}")
+        self.goal = goal or self.draw_goal(self.cell)
+        self.shortest = self.distances.distance(self.cell, self.goal)
+        self.budget = StepwiseRouter.budget_factor * self.shortest + StepwiseRouter.budget_slack
+        self.steps = 0
+        return self.observation(), self._info()
+
+    def step(self, action):
+        """One tick: the learner's move (refused into a taken cell), then the world runs to the next tick."""
+        if not self.action_space.contains(action):
+            raise ValueError(f"action must be 0..{self.action_space.n - 1}, got {action!r}")
+        w, rw = self.world, self.rewards
+        dmap = self.distances.to(self.goal)
+        cell = self.cell
+        before = int(dmap[cell[1], cell[0]])
+        event = "wait"
+        if int(action) != WAIT:
+            dx, dy = MOVES[int(action)]
+            nxt = (cell[0] + dx, cell[1] + dy)
+            if not self.layout.is_free(nxt):
+                event = "wall"
+            else:
+                event = "move" if w.traffic.step(LEARNER, nxt) else "blocked"
+        w.env.run(until=w.env.now + self.step_s)
+        self.steps += 1
+        x, y = self.cell
+        near = w.traffic.nearest_human((x, y)) is not None
+        reward = rw.progress * (before - int(dmap[y, x])) - rw.step - rw.wall * (event == "wall") \
+            - rw.blocked * (event == "blocked") - rw.human * near
+        terminated = (x, y) == self.goal
+        reward += rw.goal * terminated
+        truncated = not terminated and self.steps >= self.budget
+        info = self._info() | {"event": event, "near_human": near}
+        return self.observation(), float(reward), terminated, truncated, info
+
+    def render(self):
+        """``ansi``: ``#`` blocked, ``.`` free, ``r`` robot, ``h`` human, ``G`` goal, ``A`` learner;
+        ``rgb_array``: the same in colour."""
+        if self.render_mode is None or self.world is None:
+            return None
+        t = self.world.traffic
+        rows = [["." if f else "#" for f in row] for row in self.layout.free]
+        for (x, y), agent in t.holder.items():
+            rows[y][x] = "h" if agent in t.humans else "r"
+        rows[self.goal[1]][self.goal[0]] = "G"
+        rows[self.cell[1]][self.cell[0]] = "A"
+        if self.render_mode == "ansi":
+            return "\n".join("".join(r) for r in rows) + "\n"
+        colours = {"#": (0, 0, 0), ".": (255, 255, 255), "r": (150, 150, 150), "h": (214, 39, 40),
+                   "G": (46, 160, 67), "A": (31, 119, 180)}
+        img = np.array([[colours[c] for c in row] for row in rows], dtype=np.uint8)
+        return img.repeat(self.CELL_PX, axis=0).repeat(self.CELL_PX, axis=1)
+
+
+GOAL_ENV_ID = "warehouse_ops/GoalNav-v0"
+"""Gymnasium id: ``gymnasium.make(GOAL_ENV_ID, scenario=scenario, layout=layout)``."""
+if GOAL_ENV_ID not in gym.registry:
+    gym.register(id=GOAL_ENV_ID, entry_point=GoalNavEnv)
