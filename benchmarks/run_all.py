@@ -7,6 +7,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import astar_speed  # noqa: E402
+import dqn_speed  # noqa: E402
 import lifelong  # noqa: E402
 import pogema_speed  # noqa: E402
 import reserve_vs_astar  # noqa: E402
@@ -17,6 +18,8 @@ def main(argv: list[str] | None = None) -> None:
     quick = ["--quick"] if argv and "--quick" in argv else []
     print("== routing: astar vs plain networkx.astar_path ==", flush=True)
     astar_speed.main(quick)
+    print("== routing: dqn decisions for 100 robots at once vs astar ==", flush=True)
+    dqn_speed.main(quick)
     print("== simulation: medium.yaml ==", flush=True)
     sim_speed.main(quick)
     print("== simulation vs pogema: medium map, 100 agents ==", flush=True)

@@ -50,7 +50,9 @@ class GoalArgs:
     gamma: float = 0.95
     """discount factor per tick"""
     learning_rate: float = 2.5e-4
-    """Adam learning rate"""
+    """Adam learning rate (at the start, with anneal_lr)"""
+    anneal_lr: bool = True
+    """fall linearly from learning_rate to 0 over total_steps, so the policy settles rather than oscillates"""
     buffer_size: int = 50_000
     """replay memory capacity (FIFO)"""
     batch_size: int = 128
@@ -221,6 +223,8 @@ def train_goal(args: GoalArgs, envs: list[GoalNavEnv], progress: bool = False,
                 trips[i] = _new_trip(info)
             obs[i] = next_obs
         step += k
+        if args.anneal_lr:
+            optimizer.param_groups[0]["lr"] = args.learning_rate * max(0.0, 1.0 - step / args.total_steps)
         if step > args.learning_starts and (step // k) % args.train_frequency == 0:
             loss = td_update(q_net, target_net, optimizer, memory.sample(args.batch_size), args.gamma,
                              args.double_dqn, F.smooth_l1_loss)

@@ -40,8 +40,9 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--out", help="output folder (default reports/train-<kind>-<scenario name>)")
     train.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario key (repeatable)")
     train.add_argument("--arg", action="append", default=[], metavar="KEY=VALUE",
-                       help="override a training hyperparameter, a field of learning.dqn.Args (repeatable), "
-                       "e.g. --arg solved=every-cell")
+                       help="override a training hyperparameter (repeatable): a field of learning.dqn.Args, "
+                       "e.g. --arg solved=every-cell; --arg mode=goal trains the routing policy dqn instead "
+                       "(fields of learning.goal_dqn.GoalArgs)")
     train.add_argument("--init", metavar="DIR", help="start from the weights of a trained nav policy on the same map")
 
     route = sub.add_parser("route", help="answer path queries on a map")
