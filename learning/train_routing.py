@@ -25,7 +25,7 @@ from warehouse_ops.routing.learned import DqnRouter
 from .checkpoints import load_routing_policy, save_routing_policy
 from .goal_dqn import GoalArgs, evaluate, make_envs, rollout_alone, train_goal
 from .goal_env import sample_pairs
-from .train_nav import parse_args
+from .arguments import parse_overrides
 
 HELD_OUT_PAIRS = 500  # held-out pairs tested after training
 
@@ -75,7 +75,7 @@ def train_routing(scenario, layout: Layout, folder: Path, episodes: int | None =
 
     *init*: a routing policy folder to start from (same observation spec and network).
     """
-    args = parse_args(overrides or [], GoalArgs(seed=scenario.seed))
+    args = parse_overrides(overrides or [], GoalArgs(seed=scenario.seed))
     if episodes is not None:
         args = replace(args, episodes=episodes)
     check_args(args)

@@ -237,9 +237,11 @@ def test_unknown_routing_name_in_the_file(tmp_path, tiny_text, capsys):
     assert str(p) in err and "policies.routing" in err and "teleport" in err
 
 
-def test_planned_routing_name(tmp_path, tiny_scenario, capsys):
-    err = bad_input(capsys, "run", tiny_scenario, "--out", tmp_path / "o", "--routing", "qtables")
-    assert "qtables" in err and "not in this version" in err
+def test_planned_routing_name(tmp_path, tiny_scenario, capsys, monkeypatch):
+    from warehouse_ops.routing.base import ROUTERS
+    monkeypatch.setitem(ROUTERS.planned, "swarm", "issue 99")
+    err = bad_input(capsys, "run", tiny_scenario, "--out", tmp_path / "o", "--routing", "swarm")
+    assert "swarm" in err and "not in this version yet (issue 99)" in err
 
 
 def test_unknown_slotting_name(tmp_path, tiny_scenario, capsys):

@@ -7,6 +7,7 @@ import traceback
 from pathlib import Path
 
 from .errors import InputError
+from .parallel import EXECUTORS
 
 
 class _Parser(argparse.ArgumentParser):
@@ -32,16 +33,31 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario key (repeatable)")
     run.add_argument("--no-report", action="store_true", help="skip report.html")
 
-    train = sub.add_parser("train", help="train a learned policy (nav: the navigation DQN of the paper)")
-    train.add_argument("kind", choices=("nav", "slotting", "multi"), help="what to train (this version: nav)")
+    compare = sub.add_parser("compare", help="run routing x slotting policies, N replications each, "
+                             "with common random numbers; KPI tables with confidence intervals and a report")
+    compare.add_argument("scenario", help="scenario YAML file")
+    compare.add_argument("--routing", required=True, metavar="R1,R2,...", help="routing policies (the first is the baseline)")
+    compare.add_argument("--slotting", metavar="S1,S2,...", help="slotting policies (default: the scenario's)")
+    compare.add_argument("--replications", type=int, default=5, metavar="N", help="replications per policy (default 5)")
+    compare.add_argument("--seed", type=int, help="root seed of the replications (overrides seed)")
+    compare.add_argument("--executor", default="local", choices=("local", "ray"), help="local (process pool, default) or ray (RAY_ADDRESS if set)")
+    compare.add_argument("--out", help="output folder (default reports/compare-<scenario name>)")
+    compare.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario key (repeatable)")
+    compare.add_argument("--policy", action="append", default=[], metavar="DIR",
+                         help="folder of a trained policy (repeatable); learned policies without one are trained and cached")
+
+    train = sub.add_parser("train", help="train a learned policy (nav: the paper's navigation DQN; slotting: its "
+                           "maximum-available-space Q-table; multi: its per-robot Q-tables)")
+    train.add_argument("kind", choices=("nav", "slotting", "multi"), help="what to train")
     train.add_argument("--scenario", required=True, help="scenario YAML file (its grid is trained on)")
     train.add_argument("--seed", type=int, help="root seed (overrides seed)")
-    train.add_argument("--episodes", type=int, metavar="N", help="most epochs (episodes) to train (default 500)")
+    train.add_argument("--episodes", type=int, metavar="N", help="most epochs (episodes) to train (default: nav 500, slotting 1000, multi 100)")
     train.add_argument("--out", help="output folder (default reports/train-<kind>-<scenario name>)")
     train.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario key (repeatable)")
     train.add_argument("--arg", action="append", default=[], metavar="KEY=VALUE",
-                       help="override a training hyperparameter (repeatable): a field of learning.dqn.Args, "
-                       "e.g. --arg solved=every-cell; --arg mode=goal trains the routing policy dqn instead "
+                       help="override a training hyperparameter, a field of learning.dqn.Args (nav) or "
+                       "learning.qslot.Args (slotting) or learning.qtables.Args (multi) (repeatable), "
+                       "e.g. --arg solved=every-cell; nav with --arg mode=goal trains the routing policy dqn "
                        "(fields of learning.goal_dqn.GoalArgs)")
     train.add_argument("--init", metavar="DIR", help="start from the weights of a trained nav policy on the same map")
 
@@ -54,6 +70,15 @@ def build_parser() -> argparse.ArgumentParser:
     route.add_argument("--policy", metavar="DIR", help="folder of a trained policy")
     route.add_argument("--out", help="CSV of results (default: stdout)")
     route.add_argument("--paths", metavar="JSONL", help="write each path as a JSON line")
+
+    sweep = sub.add_parser("sweep", help="run a grid of scenario x parameters x policies x seeds, resumably")
+    sweep.add_argument("sweep", help="sweep YAML file")
+    sweep.add_argument("--executor", choices=EXECUTORS, default="local",
+                       help="local processes (default) or ray (RAY_ADDRESS if set, else a local Ray)")
+    sweep.add_argument("--workers", type=int, metavar="N", help="points run at once (default: the machine's cores)")
+    sweep.add_argument("--out", help="output folder (default reports/sweep-<sweep name>)")
+    sweep.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                       help="override a scenario key in every point (repeatable)")
     return p
 
 
@@ -64,9 +89,15 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "run":
             from .commands import run_command
             return run_command(args)
+        if args.command == "compare":
+            from .commands import compare_command
+            return compare_command(args)
         if args.command == "train":
             from .commands import train_command
             return train_command(args)
+        if args.command == "sweep":
+            from .commands import sweep_command
+            return sweep_command(args)
         if args.command == "route":
             from .commands import route_command
             return route_command(args)

@@ -19,14 +19,15 @@ EXECUTORS = ("local", "ray")
 
 
 def one_thread() -> None:
-    """Worker initialiser: one BLAS/torch thread per process."""
+    """Worker initialiser: one BLAS/torch thread per process.
+
+    torch, when a job imports it later, reads ``OMP_NUM_THREADS`` then; a
+    worker that never needs torch does not pay its import (about 3 s here).
+    """
     os.environ["OMP_NUM_THREADS"] = "1"
     os.environ["MKL_NUM_THREADS"] = "1"
     if "torch" in sys.modules:
         sys.modules["torch"].set_num_threads(1)
-    else:
-        import torch
-        torch.set_num_threads(1)
 
 
 def _call_one_thread(fn: Callable, job: Any) -> Any:
@@ -91,7 +92,10 @@ def _ray(fn, jobs, workers):
     started = not ray.is_initialized()
     if started:
         address = os.environ.get("RAY_ADDRESS")
-        options = {"address": address} if address else {"num_cpus": workers or os.cpu_count()}
+        # a local Ray's workers at the caller's priority: Ray's default niceness of 15 lets every other
+        # process on a shared machine go first (a sweep on Ray ran slower than serially here)
+        options = {"address": address} if address else {"num_cpus": workers or os.cpu_count(),
+                                                        "_system_config": {"worker_niceness": 0}}
         ray.init(include_dashboard=False, log_to_driver=False, configure_logging=False, **options)
     try:
         remote = ray.remote(_call_one_thread)

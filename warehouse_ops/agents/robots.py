@@ -89,8 +89,15 @@ class Robot:
             queue = w.queue_cells[task.station.id]
             spot = yield queue.get()  # the dispatch cap keeps one free for every robot that waits
             yield from self.travel(spot, until=get)
-            if self.cell == spot and not get.triggered:
-                yield get
+            while self.cell == spot and not get.triggered:
+                # standing in the queue, it makes way for anyone who waits for its cell
+                # (a served robot leaving the station, say), then comes back
+                nudge = w.traffic.park(self.name)
+                yield get | nudge
+                w.traffic.unpark(self.name)
+                if not get.triggered:
+                    yield from self.step_aside(until=get)
+                    yield from self.travel(spot, until=get)
             queue.put(spot)
         cell = yield get
         yield from self.travel(cell)
@@ -112,11 +119,12 @@ class Robot:
     def drive(self, goal: Cell, plan, until: simpy.Event | None = None):
         """Process: drive to *goal* cell by cell with paths from *plan*, re-planning when blocked."""
         w = self.world
-        traffic, router = w.traffic, w.router
+        traffic, name = w.traffic, self.name
+        position, timeout = traffic.position, w.env.timeout  # the hot loop: one pass per move
         patience, step_s = w.config.robots.patience_s, 1.0 / w.config.robots.speed
         path = plan(self.cell, goal)
         i = 1
-        while self.cell != goal:
+        while position[name] != goal:
             if until is not None and until.triggered:
                 return
             if path is None or i >= len(path):
@@ -124,11 +132,12 @@ class Robot:
                 path, i = plan(self.cell, goal), 1
                 continue
             nxt = path[i]
-            moved = traffic.step(self.name, nxt) or (yield from traffic.enter(self.name, nxt, patience, until))
+            moved = traffic.step(name, nxt) or (yield from traffic.enter(name, nxt, patience, until))
             if moved:
                 i += 1
-                self.left_cell()
-                yield w.env.timeout(step_s)
+                if self.release_on_leave is not None:
+                    self.left_cell()
+                yield timeout(step_s)
             elif until is not None and until.triggered:
                 return
             elif self.break_deadlock(nxt, until):
@@ -192,11 +201,14 @@ class Robot:
 
         The safety layer refuses a chosen move into a taken cell (the robot
         stays a tick, logged ``blocked``); so is a choice that is not a free
-        neighbour.
+        neighbour. A tick the robot stands, by choice or refused, is logged
+        ``wait`` (once per run of standing ticks), so ``wait_s`` counts it as
+        it counts the planners' waits.
         """
         w = self.world
         env, router, traffic = w.env, w.router, w.traffic
         step_s = 1.0 / w.config.robots.speed
+        waiting = False
         for _ in range(router.step_budget(self.cell, goal)):
             if self.cell == goal or (until is not None and until.triggered):
                 return
@@ -204,12 +216,17 @@ class Robot:
             if tick * step_s > env.now:
                 yield env.timeout(tick * step_s - env.now)
             nxt = yield router.decide(self.name, self.cell, goal)
-            if nxt != self.cell:
-                if nxt in w.layout.neighbours(self.cell) and traffic.step(self.name, nxt):
-                    self.left_cell()
-                else:
-                    x, y = self.cell
+            x, y = self.cell
+            if nxt != self.cell and nxt in w.layout.neighbours(self.cell) and traffic.step(self.name, nxt):
+                self.left_cell()
+                waiting = False
+            else:
+                if nxt != self.cell:
                     w.log.add(env.now, "blocked", self.name, x, y, other=traffic.holder.get(nxt))
+                    waiting = False
+                if not waiting:
+                    w.log.add(env.now, "wait", self.name, x, y, other=traffic.holder.get(nxt))
+                    waiting = True
             yield env.timeout(step_s)
         if self.cell != goal and (until is None or not until.triggered):
             x, y = self.cell
@@ -248,5 +265,7 @@ class Robot:
             if moved:
                 self.left_cell()
                 yield w.env.timeout(1.0 / w.config.robots.speed)
+                return
+            if until is not None and until.triggered:
                 return
         yield w.env.timeout(w.config.robots.patience_s * float(self.rng.uniform(0.5, 1.5)))
