@@ -6,7 +6,8 @@ import pytest
 
 from helpers import run_cli
 from warehouse_ops.errors import InputError
-from warehouse_ops.policy_cache import LEARNED, TRAINERS, cache_dir, dirs_by_policy, ensure_trained, is_learned
+from warehouse_ops.policy_cache import (LEARNED, TRAINERS, Learned, cache_dir, dirs_by_policy, ensure_trained,
+                                        is_learned)
 from warehouse_ops.routing.astar import AStarRouter
 from warehouse_ops.routing.base import ROUTERS
 from warehouse_ops.scenario import load_scenario
@@ -27,7 +28,8 @@ def test_nav_is_trained_once_then_taken_from_the_cache(tmp_path):
     folder, trained = ensure_trained("dqn", scenario, layout, tmp_path, ["episodes=15"])
     assert trained and folder.parent == tmp_path
     assert folder.name.startswith(f"nav-{scenario.name}-{scenario.seed}-")
-    assert json.loads((folder / "policy.json").read_text())["policy"] == "dqn"
+    meta = json.loads((folder / "policy.json").read_text())
+    assert (meta["policy"], meta["observation"]["mode"]) == ("dqn", "goal")  # the routing policy, not the paper's
     assert 1 <= len((folder / "curves.csv").read_text().splitlines()) - 1 <= 15
     stamp = (folder / "model.pt").stat().st_mtime_ns
     again, trained = ensure_trained("dqn", scenario, layout, tmp_path, ["episodes=15"])
@@ -84,6 +86,8 @@ class CheckpointRouter(AStarRouter):
 def test_compare_trains_a_learned_policy_on_the_fly_and_reuses_it(tiny_scenario, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     monkeypatch.setitem(ROUTERS.classes, "dqn", CheckpointRouter)
+    short = ("mode=goal", "total_steps=300", "learning_starts=100", "num_envs=2", "hidden=16", "radius=1")
+    monkeypatch.setitem(LEARNED, "dqn", Learned("routing", "nav", short))  # seconds, not the default minutes
     argv = ("compare", tiny_scenario, "--routing", "astar,dqn", "--replications", 2, "--set", "duration_s=100",
             "--out", tmp_path / "cmp")
     code, _, err = run_cli(capsys, *argv)

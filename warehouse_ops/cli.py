@@ -57,7 +57,8 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--arg", action="append", default=[], metavar="KEY=VALUE",
                        help="override a training hyperparameter, a field of learning.dqn.Args (nav) or "
                        "learning.qslot.Args (slotting) or learning.qtables.Args (multi) (repeatable), "
-                       "e.g. --arg solved=every-cell")
+                       "e.g. --arg solved=every-cell; nav with --arg mode=goal trains the routing policy dqn "
+                       "(fields of learning.goal_dqn.GoalArgs)")
     train.add_argument("--init", metavar="DIR", help="start from the weights of a trained nav policy on the same map")
 
     route = sub.add_parser("route", help="answer path queries on a map")

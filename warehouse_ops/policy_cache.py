@@ -5,7 +5,8 @@
 trains one here, once per scenario layout, seed and training arguments, and
 keeps it under ``reports/.policies/<kind>-<scenario>-<seed>-<hash>/``.
 
-``LEARNED`` maps a policy name to its decision and train kind;
+``LEARNED`` maps a policy name to its decision, train kind and the ``--arg``
+overrides that kind needs for it (``dqn``: ``mode=goal``, the routing policy);
 ``TRAINERS`` maps a train kind to ``"module:function"``, a function
 ``(scenario, layout, folder, overrides=[...])`` that writes ``policy.json``
 (and ``curves.csv``) into *folder*. A kind without a trainer is an input error.
@@ -27,13 +28,14 @@ DEFAULT_CACHE = Path("reports") / ".policies"
 
 @dataclass(frozen=True)
 class Learned:
-    """A learned policy: the decision it answers and the ``train`` kind that makes it."""
+    """A learned policy: the decision it answers, the ``train`` kind that makes it and the ``--arg`` it needs."""
     decision: str
     kind: str
+    args: tuple[str, ...] = ()
 
 
 LEARNED: dict[str, Learned] = {
-    "dqn": Learned("routing", "nav"),
+    "dqn": Learned("routing", "nav", ("mode=goal",)),
     "qtables": Learned("routing", "multi"),
     "maxspace-q": Learned("slotting", "slotting"),
 }
@@ -86,7 +88,7 @@ def cache_key(kind: str, scenario, layout, overrides: list[str]) -> str:
 def cache_dir(name: str, scenario, layout, root: Path = DEFAULT_CACHE, overrides: list[str] | None = None) -> Path:
     """Where the trained policy *name* for this scenario and seed is kept."""
     kind = LEARNED[name].kind
-    key = cache_key(kind, scenario, layout, overrides or [])
+    key = cache_key(kind, scenario, layout, [*LEARNED[name].args, *(overrides or [])])
     return Path(root) / f"{kind}-{scenario.name}-{scenario.seed}-{key}"
 
 
@@ -112,6 +114,6 @@ def ensure_trained(name: str, scenario, layout, root: Path = DEFAULT_CACHE,
         return folder, False
     train = trainer(LEARNED[name].kind)
     with staged(folder) as tmp:
-        train(scenario, layout, tmp, overrides=list(overrides or []))
+        train(scenario, layout, tmp, overrides=[*LEARNED[name].args, *(overrides or [])])
     read_policy_dir(folder)
     return folder, True

@@ -42,9 +42,11 @@ def reward_figure(curves: pd.DataFrame, window: int) -> go.Figure:
     return series_figure(curves, "reward", window, "reward (return of the episode)", unit="episode")
 
 
-def win_rate_figure(curves: pd.DataFrame, window: int, unit: str = "epoch") -> go.Figure:
+def win_rate_figure(curves: pd.DataFrame, window: int, unit: str = "epoch", evals: pd.DataFrame | None = None
+                    ) -> go.Figure:
     """The paper's cumulative win rate, its moving average, and how the greedy policy does: its share of
-    cells on a shortest path (navigation), else whether its route wins (slotting)."""
+    cells on a shortest path (navigation), whether its route wins (slotting), or, for a routing policy,
+    its evaluations' share of training pairs reached (*evals*, by episode)."""
     fig = go.Figure([
         go.Scatter(x=curves["episode"], y=curves["win_rate"], mode="lines", name="win rate Rate(k)",
                    line=dict(color="#2ca02c", width=2.5)),
@@ -58,6 +60,10 @@ def win_rate_figure(curves: pd.DataFrame, window: int, unit: str = "epoch") -> g
     elif "greedy_win" in curves:
         fig.add_trace(go.Scatter(x=curves["episode"], y=curves["greedy_win"].astype(float),
                                  name="greedy route from the dock wins", **greedy))
+    if evals is not None and len(evals):
+        fig.add_trace(go.Scatter(x=evals["episode"], y=evals["success"], mode="lines+markers",
+                                 name="greedy alone: share of training pairs reached",
+                                 line=greedy["line"]))
     return _layout(fig, xaxis_title=unit, yaxis_title="share", yaxis_range=[0, 1.02])
 
 
@@ -88,10 +94,10 @@ def path_figure(free: np.ndarray, path: list[Cell], start: Cell, goal: Cell,
 
 
 def training_figures(curves: pd.DataFrame, free: np.ndarray, path: list[Cell], start: Cell, goal: Cell,
-                     window: int) -> dict[str, Markup]:
+                     window: int, evals: pd.DataFrame | None = None) -> dict[str, Markup]:
     """The report's figures as HTML fragments, by name."""
     return {"loss": figure_html(loss_figure(curves, window)),
-            "win_rate": figure_html(win_rate_figure(curves, window)),
+            "win_rate": figure_html(win_rate_figure(curves, window, evals=evals)),
             "path": figure_html(path_figure(free, path, start, goal))}
 
 
@@ -113,9 +119,12 @@ def write_slotting_report(path: str | Path, curves: pd.DataFrame, free: np.ndarr
 
 
 def write_training_report(path: str | Path, curves: pd.DataFrame, free: np.ndarray, greedy: list[Cell],
-                          start: Cell, goal: Cell, meta: dict, args: dict) -> Path:
-    """Render ``training.html`` (meta facts, the Args table, three figures) and write it atomically."""
+                          start: Cell, goal: Cell, meta: dict, args: dict, evals: pd.DataFrame | None = None) -> Path:
+    """Render ``training.html`` (meta facts, the Args table, three figures) and write it atomically.
+
+    *evals* (a routing policy's evaluations: episode, success) adds a line to the win-rate figure.
+    """
     window = int(args.get("ma_window", 20))
     text = render_html("training.html", meta=meta, args=args,
-                       figures=training_figures(curves, free, greedy, start, goal, window), window=window)
+                       figures=training_figures(curves, free, greedy, start, goal, window, evals), window=window)
     return write_html_atomic(path, text)

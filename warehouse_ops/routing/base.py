@@ -16,13 +16,13 @@ class Router(Protocol):
         """Cells start..goal (both included) avoiding *avoid*, or None."""
 
 
-ROUTERS = Registry("routing", planned={"dqn": "issue 4"})
+ROUTERS = Registry("routing", planned={})
 register = ROUTERS.register
 
 
 def load_routers() -> Registry:
     """The registry with every built-in router imported."""
-    from . import astar, qtables, reserve  # noqa: F401  (registers)
+    from . import astar, learned, qtables, reserve  # noqa: F401  (registers)
     return ROUTERS
 
 
