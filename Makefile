@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 .PHONY: demo test bench clean browser
 
 # make demo compares these (the first routing and slotting policies are the baseline); add learned ones here.
-DEMO_ROUTING ?= astar,astar-reserve,qtables
+DEMO_ROUTING ?= astar,astar-reserve,dqn,qtables
 DEMO_SLOTTING ?= emptiest,closest-open,random,abc,maxspace-q
 DEMO_REPLICATIONS ?= 5
 
