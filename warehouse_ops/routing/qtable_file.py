@@ -13,7 +13,6 @@ an :class:`~warehouse_ops.errors.InputError` naming the file (exit 2).
 """
 from __future__ import annotations
 
-import json
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
-from ..errors import InputError
+from ..errors import InputError, read_json_object
 from ..outputs import write_json
 from . import local_view
 
@@ -71,15 +70,8 @@ def save_tables(folder: str | Path, tables: list[QTable], meta: dict) -> None:
 def read_meta(folder: str | Path) -> dict:
     """``policy.json`` of a Q-tables folder, checked for the keys loading needs."""
     path = Path(folder) / META
-    if not path.is_file():
-        raise InputError(f"{path}: missing (a qtables policy folder holds {TABLES} and {META}; "
-                         f"train one with 'warehouse-ops train multi')")
-    try:
-        meta = json.loads(path.read_text())
-    except (ValueError, UnicodeDecodeError):
-        raise InputError(f"{path}: not valid JSON (a corrupt or foreign file)") from None
-    if not isinstance(meta, dict):
-        raise InputError(f"{path}: expected a JSON object")
+    meta = read_json_object(path, f"a qtables policy folder holds {TABLES} and {META}; "
+                                  f"train one with 'warehouse-ops train multi'")
     if meta.get("policy") != "qtables":
         raise InputError(f"{path}: key policy: expected 'qtables', got {meta.get('policy')!r}")
     n = meta.get("tables")
