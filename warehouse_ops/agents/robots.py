@@ -221,11 +221,12 @@ class Robot:
                 self.left_cell()
                 waiting = False
             else:
+                other = None if nxt == self.cell else traffic.holder.get(nxt)  # who refused it, if anyone
                 if nxt != self.cell:
-                    w.log.add(env.now, "blocked", self.name, x, y, other=traffic.holder.get(nxt))
+                    w.log.add(env.now, "blocked", self.name, x, y, other=other)
                     waiting = False
                 if not waiting:
-                    w.log.add(env.now, "wait", self.name, x, y, other=traffic.holder.get(nxt))
+                    w.log.add(env.now, "wait", self.name, x, y, other=other)
                     waiting = True
             yield env.timeout(step_s)
         if self.cell != goal and (until is None or not until.triggered):
