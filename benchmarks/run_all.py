@@ -1,39 +1,41 @@
-"""``make bench``: every benchmark, each printing its figures."""
+"""``make bench``: every benchmark, each printing its figures.
+
+Each benchmark runs in a fresh interpreter of its own, so none measures in a
+heap or a machine state (threads, caches) that an earlier one left behind,
+and one that fails does not stop the others; the exit code says if any did.
+"""
 from __future__ import annotations
 
+import subprocess
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-import astar_speed  # noqa: E402
-import dqn_speed  # noqa: E402
-import lifelong  # noqa: E402
-import pogema_speed  # noqa: E402
-import reserve_vs_astar  # noqa: E402
-import sim_speed  # noqa: E402
-import slotting_speed  # noqa: E402
-import sweep_speed  # noqa: E402
-
+HERE = Path(__file__).resolve().parent
 
 BENCHMARKS = (
-    ("routing: astar vs plain networkx.astar_path", astar_speed),
-    ("routing: dqn decisions for 100 robots at once vs astar", dqn_speed),
-    ("simulation: medium.yaml", sim_speed),
-    ("simulation vs pogema: medium map, 100 agents", pogema_speed),
-    ("routing on a tight floor: astar-reserve vs astar, common random numbers", reserve_vs_astar),
-    ("slotting: decision time per slot choice; maxspace-q vs emptiest, common random numbers", slotting_speed),
-    ("lifelong MAPF: wfi_warehouse vs published POGEMA results", lifelong),
-    ("sweep: medium.yaml over robot counts, serial vs Ray with 2 workers", sweep_speed),
+    ("routing: astar vs plain networkx.astar_path", "astar_speed.py"),
+    ("routing: dqn decisions for 100 robots at once vs astar", "dqn_speed.py"),
+    ("simulation: medium.yaml", "sim_speed.py"),
+    ("simulation vs pogema: medium map, 100 agents", "pogema_speed.py"),
+    ("routing on a tight floor: astar-reserve vs astar, common random numbers", "reserve_vs_astar.py"),
+    ("slotting: decision time per slot choice; maxspace-q vs emptiest, common random numbers",
+     "slotting_speed.py"),
+    ("lifelong MAPF: wfi_warehouse vs published POGEMA results", "lifelong.py"),
+    ("sweep: medium.yaml over robot counts, serial vs Ray with 2 workers", "sweep_speed.py"),
 )
 
 
-def main(argv: list[str] | None = None) -> None:
+def main(argv: list[str] | None = None) -> int:
     quick = ["--quick"] if argv and "--quick" in argv else []
-    for title, bench in BENCHMARKS:
+    failed = []
+    for title, script in BENCHMARKS:
         print(f"== {title} ==", flush=True)
-        bench.main(quick)
+        if subprocess.run([sys.executable, str(HERE / script), *quick]).returncode:
+            failed.append(script)
+    if failed:
+        print(f"benchmarks that failed: {', '.join(failed)}", flush=True)
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    sys.exit(main(sys.argv[1:]))

@@ -14,6 +14,8 @@ stations at once and the crowd blocks their exits.
 """
 from __future__ import annotations
 
+import numpy as np
+
 from .tasks import Task
 
 
@@ -67,8 +69,10 @@ class Dispatcher:
             robot = robots[0]
             if self.rule == "nearest" and len(robots) > 1:
                 dmap = self.world.distances.to(self.first_stop(task))
-                dist = [int(dmap[r.cell[1], r.cell[0]]) for r in robots]
-                best = min(range(len(robots)), key=lambda k: (dist[k] < 0, dist[k], k))
-                robot = robots[best]
+                position = self.world.traffic.position
+                cells = [position[r.name] for r in robots]
+                dist = dmap[[y for _, y in cells], [x for x, _ in cells]].astype(np.int64)
+                # nearest first, unreachable last; argmin takes the first (idle longest) on ties
+                robot = robots[int(np.argmin(np.where(dist < 0, np.iinfo(np.int64).max, dist)))]
             del self.idle[robot.name]
             robot.inbox.put(task)

@@ -35,17 +35,18 @@ def grid_csr(free: np.ndarray):
 def bfs_levels(order: np.ndarray, pred: np.ndarray, n: int) -> np.ndarray:
     """Distances from a BFS order and its predecessors (-1 where unreached).
 
-    In BFS order the parents' positions never decrease, so each level is the
-    run of nodes whose parents lie in the level before; one search per level.
+    In BFS order each level is the run of the previous level's children, so
+    with ``before[p]`` = the number of nodes whose parent comes before
+    position p, the level starting at b ends where the next one starts:
+    1 + before[b]. One list lookup per level.
     """
+    m = len(order)
     pos = np.empty(n, dtype=np.int64)
-    pos[order] = np.arange(len(order))
-    parent_pos = np.empty(len(order), dtype=np.int64)
-    parent_pos[0] = -1
-    parent_pos[1:] = pos[pred[order[1:]]]
+    pos[order] = np.arange(m)
+    before = np.concatenate(([0], np.cumsum(np.bincount(pos[pred[order[1:]]], minlength=m)))).tolist()
     bounds = [0, 1]
-    while bounds[-1] < len(order):
-        bounds.append(int(np.searchsorted(parent_pos, bounds[-1], side="left")))
+    while bounds[-1] < m:
+        bounds.append(1 + before[bounds[-1]])
     sizes = np.diff(bounds)
     dist = np.full(n, UNREACHABLE, dtype=np.int32)
     dist[order] = np.repeat(np.arange(len(sizes), dtype=np.int32), sizes)

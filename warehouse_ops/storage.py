@@ -12,6 +12,8 @@ import numpy as np
 
 from .layout import Cell, Layout
 
+UNREACHABLE_LAST = 1 << 62  # sorts after every real distance
+
 
 class Storage:
     """Stock and free space of every slot of a layout."""
@@ -25,6 +27,7 @@ class Storage:
         self.reserved_in = np.zeros(n, dtype=np.int64)
         self.access_x = np.array([s.access[0] for s in self.slots], dtype=np.int64)
         self.access_y = np.array([s.access[1] for s in self.slots], dtype=np.int64)
+        self._access = [s.access for s in self.slots]
         self.contents: list[dict[str, int]] = [dict() for _ in range(n)]
         self.reserved_out: list[dict[str, int]] = [defaultdict(int) for _ in range(n)]
         self.holding: dict[str, set[int]] = defaultdict(set)
@@ -57,23 +60,29 @@ class Storage:
         return self.contents[i].get(sku, 0) - self.reserved_out[i][sku]
 
     def choose_pick(self, sku: str, qty: int, dmap: np.ndarray) -> tuple[int, int] | None:
-        """Slot to pick *sku* from and how many: the nearest (by *dmap*) that has *qty*, else the fullest."""
-        contents, reserved = self.contents, self.reserved_out
-        held = sorted(self.holding.get(sku, ()))
-        left = [(i, contents[i].get(sku, 0) - reserved[i].get(sku, 0)) for i in held]
-        left = [(i, n) for i, n in left if n > 0]
-        if not left:
-            return None
-        idx = np.array([i for i, _ in left])
-        avail = np.array([n for _, n in left])
-        dist = dmap[self.access_y[idx], self.access_x[idx]].astype(np.int64)  # int32 maps: the int64 sentinel below must not wrap
-        enough = avail >= qty
-        if enough.any():
-            order = np.lexsort((idx, np.where(dist < 0, np.iinfo(np.int64).max, dist), ~enough))
-            best = int(order[0])
-        else:
-            best = int(np.lexsort((idx, -avail))[0])
-        return int(idx[best]), int(min(qty, avail[best]))
+        """Slot to pick *sku* from and how many: the nearest (by *dmap*) that has *qty*, else the fullest.
+
+        Ties go to the lower slot index; a slot *dmap* cannot reach comes last.
+        """
+        contents, reserved, access = self.contents, self.reserved_out, self._access
+        nearest = fullest = None  # (distance, index) of the best with enough; (-units, index) of the fullest
+        for i in self.holding.get(sku, ()):
+            left = contents[i].get(sku, 0) - reserved[i].get(sku, 0)
+            if left <= 0:
+                continue
+            if left >= qty:
+                x, y = access[i]
+                d = int(dmap[y, x])
+                key = (d if d >= 0 else UNREACHABLE_LAST, i)
+                if nearest is None or key < nearest:
+                    nearest = key
+            elif nearest is None and (fullest is None or (-left, i) < fullest):
+                fullest = (-left, i)
+        if nearest is not None:
+            return nearest[1], qty
+        if fullest is not None:
+            return fullest[1], -fullest[0]
+        return None
 
     def reserve_pick(self, i: int, sku: str, qty: int) -> None:
         """Promise *qty* units of *sku* in slot *i* to a pick."""

@@ -42,8 +42,11 @@ class Traffic:
         self._parted: dict[tuple[str, str], float] = {}  # (robot, human) -> when they last came apart
         self._waits: dict[str, Cell] = {}
         self._field: dict[Cell, int] = {}  # cells within the protective distance of a human: how many
-        r = protective_distance
-        self._window = [(dx, dy) for dy in range(-r, r + 1) for dx in range(-r, r + 1)] if r > 0 else []
+        r = max(protective_distance, 0)
+        window = [(dx, dy) for dy in range(-r, r + 1) for dx in range(-r, r + 1)] if r > 0 else []
+        self._window = window
+        self._separation = [(dx, dy, max(abs(dx), abs(dy))) for dx, dy in window]
+        self._edges = {step: _window_edges(window, step, r) for step in ((0, -1), (0, 1), (-1, 0), (1, 0))}
         self._parked: dict[str, simpy.Event] = {}
 
     def place(self, agent: str, cell: Cell, human: bool = False) -> None:
@@ -65,23 +68,24 @@ class Traffic:
         The fast path of :meth:`enter` (no generator, no kernel event); False
         means: call :meth:`enter`.
         """
-        if cell in self.holder or (self.safety_stop and cell in self._field and agent not in self.humans):
+        holder = self.holder
+        if cell in holder or (self.safety_stop and cell in self._field and agent not in self.humans):
             return False
-        self.holder[cell] = agent
+        holder[cell] = agent
         self._move(agent, cell)
         return True
 
     def _move(self, agent: str, cell: Cell) -> None:
         """*agent*, now holding *cell*, leaves its old cell: log the move, watch for near misses."""
-        old = self.position[agent]
+        position, humans = self.position, self.humans
+        old = position[agent]
         self._release(old)
-        self.position[agent] = cell
+        position[agent] = cell
         self.log.move(self.env.now, agent, cell[0], cell[1])
-        if agent in self.humans:
-            self._mark(old, -1)
-            self._mark(cell, 1)
+        if agent in humans:
+            self._shift(old, cell)
             self._watch(agent)
-        elif self.humans and (cell in self._field or self._near[agent]):
+        elif humans and (cell in self._field or self._near[agent]):
             self._watch(agent)
 
     def enter(self, agent: str, cell: Cell, patience: float, until: simpy.Event | None = None):
@@ -194,6 +198,27 @@ class Traffic:
             else:
                 del field[k]
 
+    def _shift(self, old: Cell, new: Cell) -> None:
+        """A human stepped from *old* to the adjacent *new*: only the window's edge cells change count."""
+        edges = self._edges.get((new[0] - old[0], new[1] - old[1]))
+        if edges is None:
+            self._mark(old, -1)
+            self._mark(new, 1)
+            return
+        field = self._field
+        (ox, oy), (nx, ny) = old, new
+        leaving, entering = edges
+        for dx, dy in leaving:
+            k = (ox + dx, oy + dy)
+            v = field[k] - 1
+            if v:
+                field[k] = v
+            else:
+                del field[k]
+        for dx, dy in entering:
+            k = (nx + dx, ny + dy)
+            field[k] = field.get(k, 0) + 1
+
     def _watch(self, agent: str) -> None:
         """Log a near miss for each robot-human pair that came within the protective distance.
 
@@ -206,15 +231,17 @@ class Traffic:
         is_human = agent in self.humans
         if not is_human and (x, y) not in self._field and not self._near[agent]:
             return  # no human near, none was: the common case
-        r = self.radius
+        holder, humans = self.holder, self.humans
         now_near: dict[str, int] = {}  # other agent -> its separation from *agent*
-        for dy in range(-r, r + 1):
-            for dx in range(-r, r + 1):
-                other = self.holder.get((x + dx, y + dy))
-                if other is not None and other != agent and (other in self.humans) != is_human:
-                    # an agent granted a cell it has not entered yet holds two: the nearer counts
-                    now_near[other] = min(now_near.get(other, r), max(abs(dx), abs(dy)))
+        for dx, dy, d in self._separation:
+            other = holder.get((x + dx, y + dy))
+            if other is not None and other != agent and (other in humans) != is_human:
+                # an agent granted a cell it has not entered yet holds two: the nearer counts
+                if d < now_near.get(other, d + 1):
+                    now_near[other] = d
         before = self._near[agent]
+        if not now_near and not before:
+            return
         now = self.env.now
         for other in sorted(now_near.keys() - before):  # sorted: set order varies with PYTHONHASHSEED
             self._near[other].add(agent)
@@ -227,3 +254,12 @@ class Traffic:
             self._near[other].discard(agent)
             self._parted[(other, agent) if is_human else (agent, other)] = now
         self._near[agent] = set(now_near)
+
+
+def _window_edges(window: list[tuple[int, int]], step: tuple[int, int], r: int):
+    """For a one-cell *step*: the window offsets (from the old cell) that fall out of it, and those
+    (from the new cell) that come into it."""
+    dx, dy = step
+    leaving = [(ox, oy) for ox, oy in window if max(abs(ox - dx), abs(oy - dy)) > r]
+    entering = [(ox, oy) for ox, oy in window if max(abs(ox + dx), abs(oy + dy)) > r]
+    return leaving, entering

@@ -107,14 +107,17 @@ class Robot:
         return cell
 
     def travel(self, goal: Cell, until: simpy.Event | None = None):
-        """Process: go to *goal* by the run's routing policy; stop early if *until* fires."""
+        """Process: go to *goal* by the run's routing policy; stop early if *until* fires.
+
+        Returns the driving process itself rather than delegating to it, so
+        each move resumes one generator fewer.
+        """
         router = self.world.router
         if getattr(router, "timed", False):
-            yield from self.follow_plans(goal, until)
-        elif getattr(router, "stepwise", False):
-            yield from self.follow_policy(goal, until)
-        else:
-            yield from self.drive(goal, router.plan, until)
+            return self.follow_plans(goal, until)
+        if getattr(router, "stepwise", False):
+            return self.follow_policy(goal, until)
+        return self.drive(goal, router.plan, until)
 
     def drive(self, goal: Cell, plan, until: simpy.Event | None = None):
         """Process: drive to *goal* cell by cell with paths from *plan*, re-planning when blocked."""
