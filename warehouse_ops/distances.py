@@ -36,17 +36,17 @@ def bfs_levels(order: np.ndarray, pred: np.ndarray, n: int) -> np.ndarray:
     """Distances from a BFS order and its predecessors (-1 where unreached).
 
     In BFS order each level is the run of the previous level's children, so
-    with ``before[p]`` = the number of nodes whose parent comes before
-    position p, the level starting at b ends where the next one starts:
-    1 + before[b]. One list lookup per level.
+    with ``children[p]`` = how many nodes have their parent at a position
+    <= p, the level starting at b is followed by one starting at
+    1 + children[b - 1]. One lookup per level.
     """
     m = len(order)
     pos = np.empty(n, dtype=np.int64)
     pos[order] = np.arange(m)
-    before = np.concatenate(([0], np.cumsum(np.bincount(pos[pred[order[1:]]], minlength=m)))).tolist()
+    children = memoryview(np.cumsum(np.bincount(pos[pred[order[1:]]], minlength=m)))
     bounds = [0, 1]
     while bounds[-1] < m:
-        bounds.append(1 + before[bounds[-1]])
+        bounds.append(1 + children[bounds[-1] - 1])
     sizes = np.diff(bounds)
     dist = np.full(n, UNREACHABLE, dtype=np.int32)
     dist[order] = np.repeat(np.arange(len(sizes), dtype=np.int32), sizes)
@@ -69,6 +69,7 @@ class DistanceMaps:
         self._csr = grid_csr(free)
         self._trees: OrderedDict[Cell, tuple] = OrderedDict()
         self.computed = 0
+        self._cell = [(i % self.width, i // self.width) for i in range(free.size)]  # grid index -> (x, y)
 
     def _tree(self, goal: Cell) -> tuple:
         """(BFS order, predecessors, predecessors as a memoryview, distance map or None)."""
@@ -114,12 +115,12 @@ class DistanceMaps:
     def path(self, start: Cell, goal: Cell) -> list[Cell] | None:
         """A shortest path start..goal (both included), walked up the goal's tree."""
         _, _, nxt, _ = self._tree(goal)
-        w = self.width
+        w, cell = self.width, self._cell
         i, end = start[1] * w + start[0], goal[1] * w + goal[0]
         if i != end and nxt[i] < 0:
             return None
         path = [start]
         while i != end:
             i = nxt[i]
-            path.append((i % w, i // w))
+            path.append(cell[i])
         return path

@@ -13,6 +13,7 @@ import numpy as np
 from .layout import Cell, Layout
 
 UNREACHABLE_LAST = 1 << 62  # sorts after every real distance
+MAPS_KEPT = 16  # distance maps whose per-slot distances choose_pick keeps (one per outbound station)
 
 
 class Storage:
@@ -27,7 +28,7 @@ class Storage:
         self.reserved_in = np.zeros(n, dtype=np.int64)
         self.access_x = np.array([s.access[0] for s in self.slots], dtype=np.int64)
         self.access_y = np.array([s.access[1] for s in self.slots], dtype=np.int64)
-        self._access = [s.access for s in self.slots]
+        self._by_map: dict[int, tuple[np.ndarray, list[int]]] = {}
         self.contents: list[dict[str, int]] = [dict() for _ in range(n)]
         self.reserved_out: list[dict[str, int]] = [defaultdict(int) for _ in range(n)]
         self.holding: dict[str, set[int]] = defaultdict(set)
@@ -64,15 +65,14 @@ class Storage:
 
         Ties go to the lower slot index; a slot *dmap* cannot reach comes last.
         """
-        contents, reserved, access = self.contents, self.reserved_out, self._access
+        contents, reserved, distance = self.contents, self.reserved_out, self._slot_distances(dmap)
         nearest = fullest = None  # (distance, index) of the best with enough; (-units, index) of the fullest
         for i in self.holding.get(sku, ()):
             left = contents[i].get(sku, 0) - reserved[i].get(sku, 0)
             if left <= 0:
                 continue
             if left >= qty:
-                x, y = access[i]
-                d = int(dmap[y, x])
+                d = distance[i]
                 key = (d if d >= 0 else UNREACHABLE_LAST, i)
                 if nearest is None or key < nearest:
                     nearest = key
@@ -83,6 +83,18 @@ class Storage:
         if fullest is not None:
             return fullest[1], -fullest[0]
         return None
+
+    def _slot_distances(self, dmap: np.ndarray) -> list[int]:
+        """Every slot's distance on *dmap* as a list (read per candidate), kept for the last few read-only maps."""
+        hit = self._by_map.get(id(dmap))
+        if hit is not None and hit[0] is dmap:
+            return hit[1]
+        dist = self.distances_from(dmap).tolist()
+        if not dmap.flags.writeable:  # a map that may change is read afresh each time
+            if len(self._by_map) >= MAPS_KEPT:
+                del self._by_map[next(iter(self._by_map))]
+            self._by_map[id(dmap)] = (dmap, dist)  # the map is held, so its id is not reused
+        return dist
 
     def reserve_pick(self, i: int, sku: str, qty: int) -> None:
         """Promise *qty* units of *sku* in slot *i* to a pick."""
