@@ -85,20 +85,11 @@ class Layout:
 
     def neighbours(self, cell: Cell) -> list[Cell]:
         """Free 4-neighbours of *cell* in the order N, S, W, E."""
-        known = self._neighbours.get(cell)
-        if known is not None:
-            return list(known)
         x, y = cell
-        return [(x + dx, y + dy) for dx, dy in NEIGHBOURS if self.is_free((x + dx, y + dy))]
-
-    @cached_property
-    def _neighbours(self) -> dict[Cell, tuple[Cell, ...]]:
-        """Every free cell's free 4-neighbours, worked out once (routing asks on every step)."""
-        h, w = self.free.shape
-        free = self.free.tolist()
-        return {(x, y): tuple((x + dx, y + dy) for dx, dy in NEIGHBOURS
-                              if 0 <= x + dx < w and 0 <= y + dy < h and free[y + dy][x + dx])
-                for x, y in self.free_cells}
+        free = self.free
+        h, w = free.shape
+        return [(x + dx, y + dy) for dx, dy in NEIGHBOURS
+                if 0 <= x + dx < w and 0 <= y + dy < h and free[y + dy, x + dx]]
 
     def stations_of(self, kind: str) -> tuple[Station, ...]:
         """Stations of one kind, in id order."""
