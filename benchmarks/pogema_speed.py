@@ -90,14 +90,14 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--quick", action="store_true", help="one short round")
     ap.add_argument("--duration", type=float, help="our simulated seconds per round (default 3600, quick 900)")
     ap.add_argument("--steps", type=int, help="pogema steps per round (default 2000, quick 300)")
-    ap.add_argument("--rounds", type=int, help="alternating rounds (default 3, quick 1)")
+    ap.add_argument("--rounds", type=int, help="alternating rounds (default 5, quick 1)")
     ap.add_argument("--seed", type=int, default=0, help="pogema seed of the first round (then +1 each)")
     ap.add_argument("--pogema-python", help="python of a venv with pogema 1.4 (default .venv-pogema)")
     args = ap.parse_args(argv)
     q = args.quick
     duration = args.duration or (900.0 if q else 3600.0)
     steps = args.steps or (300 if q else 2000)
-    rounds = args.rounds or (1 if q else 3)
+    rounds = args.rounds or (1 if q else 5)
 
     python = pogema_python(args.pogema_python)
     why = pogema_missing(python)

@@ -76,10 +76,19 @@ class Traffic:
         return True
 
     def _move(self, agent: str, cell: Cell) -> None:
-        """*agent*, now holding *cell*, leaves its old cell: log the move, watch for near misses."""
+        """*agent*, now holding *cell*, leaves its old cell: log the move, watch for near misses.
+
+        The old cell goes at once to the first agent waiting for it, if any.
+        """
         position, humans = self.position, self.humans
         old = position[agent]
-        self._release(old)
+        queue = self._queue.get(old)
+        if queue:
+            first, granted = queue.popleft()
+            self.holder[old] = first
+            granted.succeed()
+        else:
+            del self.holder[old]
         position[agent] = cell
         self.log.move(self.env.now, agent, cell[0], cell[1])
         if agent in humans:
@@ -176,16 +185,6 @@ class Traffic:
             wanted = self._waits.get(holder)
             holder = self.holder.get(wanted) if wanted is not None else None
         return None
-
-    def _release(self, cell: Cell) -> None:
-        """Free *cell*, handing it at once to the first agent waiting for it."""
-        queue = self._queue.get(cell)
-        if queue:
-            agent, granted = queue.popleft()
-            self.holder[cell] = agent
-            granted.succeed()
-        else:
-            del self.holder[cell]
 
     def _mark(self, cell: Cell, delta: int) -> None:
         """Add *delta* to the human count of every cell within the protective distance of *cell*."""
