@@ -5,6 +5,8 @@ Figures:
 * robot moves per wall second of the simulation proper (scenario -> SimPy
   processes -> event log on disk), for a window of the shift
   (``--duration``, default 2 simulated hours; ``--full`` = the 8-hour shift);
+* robot moves per second of the kernel run at 25, 50, 100 and 150 robots
+  (1 simulated hour each): whether the cost per move stays flat as robots grow;
 * peak memory (RSS) of a whole ``warehouse-ops run`` of the full 8-hour shift
   with 100 robots, KPIs and report included, measured in a child process.
 """
@@ -19,10 +21,11 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from common import print_figure  # noqa: E402
+from common import fmt, print_figure  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 MEDIUM = ROOT / "scenarios" / "medium.yaml"
+SCALING_ROBOTS = (25, 50, 100, 150)
 
 
 def moves_per_second(duration_s: float, robots: int = 100) -> dict:
@@ -73,10 +76,17 @@ def main(argv: list[str] | None = None) -> dict:
                  f"{speed['run_s']:.1f} s of the {speed['wall_s']:.1f} s: without building the world "
                  f"and computing KPIs, as pogema's figure is env.step alone")
     out = {"speed": speed}
+    counts = (25, 50) if args.quick else SCALING_ROBOTS
+    scaling = {n: moves_per_second(min(duration, 3600.0), n) for n in counts}
+    rates = [r["run_moves_per_s"] for r in scaling.values()]
+    print_figure(f"simulation speed as robots grow, kernel run, {min(duration, 3600.0) / 3600:g} simulated h",
+                 " / ".join(fmt(x) for x in rates), f"robot moves/s at {' / '.join(map(str, counts))} robots",
+                 f"slowest / fastest {min(rates) / max(rates):.2f}")
+    out["scaling"] = scaling
     if not args.quick:
         mem = full_run_peak_mb()
         print_figure("peak memory, run medium.yaml (8 h, 100 robots, KPIs + report)", mem["peak_rss_mb"], "MB",
-                     f"{mem['wall_s']:.1f} s wall, events.parquet {mem['events_parquet_mb']:.0f} MB; target about 1 GB")
+                     f"{mem['wall_s']:.1f} s wall, events.parquet {mem['events_parquet_mb']:.0f} MB; target under 1.5 GB")
         out["memory"] = mem
     return out
 
