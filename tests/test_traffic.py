@@ -8,8 +8,11 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+from collections import Counter
 
+import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from warehouse_ops.traffic import Traffic
 
@@ -321,3 +324,30 @@ def test_near_miss_rows_do_not_depend_on_the_hash_seed():
                              capture_output=True, text=True).stdout
         outs.add(out.strip())
     assert outs == {"['robot-2', 'robot-3']"}
+
+
+# --- the protective field: kept by edge updates, always equal to a recount ---------------------
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 3), st.integers(1, 4), st.integers(0, 2**31))
+def test_the_field_of_walking_humans_equals_a_recount(radius, humans, seed):
+    import simpy
+    from warehouse_ops.eventlog import EventLog
+    rng = np.random.default_rng(seed)
+    env = simpy.Environment()
+    traffic = Traffic(env, EventLog(), protective_distance=radius)
+    size = 7
+    spots = rng.choice(size * size, humans, replace=False)
+    for k, i in enumerate(spots):
+        traffic.place(f"human-{k}", (int(i % size), int(i // size)), human=True)
+    for _ in range(40):
+        agent = f"human-{int(rng.integers(humans))}"
+        x, y = traffic.position[agent]
+        dx, dy = ((0, -1), (0, 1), (-1, 0), (1, 0))[int(rng.integers(4))]
+        nxt = (x + dx, y + dy)
+        if 0 <= nxt[0] < size and 0 <= nxt[1] < size:
+            traffic.step(agent, nxt)
+        recount = Counter((hx + ox, hy + oy) for hx, hy in (traffic.position[h] for h in traffic.humans)
+                          for ox in range(-radius, radius + 1) for oy in range(-radius, radius + 1)) \
+            if radius else Counter()
+        assert traffic._field == dict(recount)

@@ -1,0 +1,64 @@
+"""BFS distance maps and tree paths against networkx on random grids (property tests)."""
+from __future__ import annotations
+
+import networkx as nx
+import numpy as np
+from hypothesis import given, settings, strategies as st
+
+from warehouse_ops.distances import UNREACHABLE, DistanceMaps
+
+
+def grid_graph(free: np.ndarray) -> nx.Graph:
+    h, w = free.shape
+    g = nx.Graph()
+    g.add_nodes_from((x, y) for y in range(h) for x in range(w) if free[y, x])
+    for y in range(h):
+        for x in range(w):
+            if free[y, x] and x + 1 < w and free[y, x + 1]:
+                g.add_edge((x, y), (x + 1, y))
+            if free[y, x] and y + 1 < h and free[y + 1, x]:
+                g.add_edge((x, y), (x, y + 1))
+    return g
+
+
+@st.composite
+def grids(draw):
+    """A random grid (about 30% blocked, so some cells are cut off) and a free goal cell on it."""
+    w, h = draw(st.integers(1, 14)), draw(st.integers(1, 10))
+    seed = draw(st.integers(0, 2**31))
+    free = np.random.default_rng(seed).random((h, w)) > 0.3
+    cells = [(x, y) for y in range(h) for x in range(w) if free[y, x]]
+    if not cells:
+        free[0, 0] = True
+        cells = [(0, 0)]
+    return free, draw(st.sampled_from(cells))
+
+
+@settings(max_examples=150, deadline=None)
+@given(grids())
+def test_distance_map_matches_networkx(case):
+    free, goal = case
+    lengths = nx.single_source_shortest_path_length(grid_graph(free), goal)
+    dist = DistanceMaps(free).to(goal)
+    h, w = free.shape
+    for y in range(h):
+        for x in range(w):
+            assert dist[y, x] == lengths.get((x, y), UNREACHABLE), (x, y)
+
+
+@settings(max_examples=150, deadline=None)
+@given(grids(), st.integers(0, 10**6))
+def test_tree_paths_are_shortest_walks_of_free_neighbours(case, pick):
+    free, goal = case
+    maps = DistanceMaps(free)
+    dist = maps.to(goal)
+    cells = [(x, y) for y in range(free.shape[0]) for x in range(free.shape[1]) if free[y, x]]
+    start = cells[pick % len(cells)]
+    path = maps.path(start, goal)
+    if dist[start[1], start[0]] == UNREACHABLE:
+        assert path is None
+        return
+    assert path[0] == start and path[-1] == goal
+    assert len(path) - 1 == dist[start[1], start[0]]
+    for (ax, ay), (bx, by) in zip(path, path[1:]):
+        assert abs(ax - bx) + abs(ay - by) == 1 and free[by, bx]
