@@ -81,15 +81,13 @@ class Layout:
     def is_free(self, cell: Cell) -> bool:
         """True if *cell* is on the grid and passable."""
         x, y = cell
-        return 0 <= x < self.width and 0 <= y < self.height and bool(self.free[y, x])
+        h, w = self.free.shape  # not the width/height properties: routing asks this on every step
+        return 0 <= x < w and 0 <= y < h and bool(self.free[y, x])
 
     def neighbours(self, cell: Cell) -> list[Cell]:
         """Free 4-neighbours of *cell* in the order N, S, W, E."""
         x, y = cell
-        free = self.free
-        h, w = free.shape
-        return [(x + dx, y + dy) for dx, dy in NEIGHBOURS
-                if 0 <= x + dx < w and 0 <= y + dy < h and free[y + dy, x + dx]]
+        return [(x + dx, y + dy) for dx, dy in NEIGHBOURS if self.is_free((x + dx, y + dy))]
 
     def stations_of(self, kind: str) -> tuple[Station, ...]:
         """Stations of one kind, in id order."""

@@ -31,15 +31,10 @@ def grid_graph(layout: Layout) -> nx.Graph:
     """The 4-connected graph of free cells, nodes (x, y)."""
     g = nx.Graph()
     g.add_nodes_from(layout.free_cells)
-    free = layout.free.tolist()
-    w, h = layout.width, layout.height
-    edges = []
-    for x, y in layout.free_cells:  # row-major, east edge then south edge: each node's neighbour order N, W, E, S
-        if x + 1 < w and free[y][x + 1]:
-            edges.append(((x, y), (x + 1, y)))
-        if y + 1 < h and free[y + 1][x]:
-            edges.append(((x, y), (x, y + 1)))
-    g.add_edges_from(edges)
+    for x, y in layout.free_cells:
+        for nb in ((x + 1, y), (x, y + 1)):
+            if layout.is_free(nb):
+                g.add_edge((x, y), nb)
     return g
 
 
