@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from collections import OrderedDict
+from functools import lru_cache
 
 import numpy as np
 
@@ -53,6 +54,12 @@ def bfs_levels(order: np.ndarray, pred: np.ndarray, n: int) -> np.ndarray:
     return dist
 
 
+@lru_cache(maxsize=8)
+def cell_table(width: int, height: int) -> tuple[Cell, ...]:
+    """Grid index (y * width + x) -> (x, y), one table per grid shape, shared by every DistanceMaps of it."""
+    return tuple((i % width, i // width) for i in range(width * height))
+
+
 class DistanceMaps:
     """Exact BFS shortest-path trees and distance maps to goal cells, kept per goal (LRU).
 
@@ -69,7 +76,7 @@ class DistanceMaps:
         self._csr = grid_csr(free)
         self._trees: OrderedDict[Cell, tuple] = OrderedDict()
         self.computed = 0
-        self._cell = [(i % self.width, i // self.width) for i in range(free.size)]  # grid index -> (x, y)
+        self._cell = cell_table(self.width, self.height)
 
     def _tree(self, goal: Cell) -> tuple:
         """(BFS order, predecessors, predecessors as a memoryview, distance map or None)."""

@@ -42,7 +42,7 @@ class Traffic:
         self._parted: dict[tuple[str, str], float] = {}  # (robot, human) -> when they last came apart
         self._waits: dict[str, Cell] = {}
         self._field: dict[Cell, int] = {}  # cells within the protective distance of a human: how many
-        r = max(protective_distance, 0)
+        r = protective_distance
         window = [(dx, dy) for dy in range(-r, r + 1) for dx in range(-r, r + 1)] if r > 0 else []
         self._window = window
         self._separation = [(dx, dy, max(abs(dx), abs(dy))) for dx, dy in window]
