@@ -24,7 +24,7 @@ from pathlib import Path
 import torch
 
 from warehouse_ops import __version__
-from warehouse_ops.errors import InputError, read_json_object
+from warehouse_ops.errors import InputError, read_policy_meta, require_keys
 from warehouse_ops.outputs import write_json
 
 from warehouse_ops.layout import Layout
@@ -77,17 +77,12 @@ def _save(folder: str | Path, model: QNetwork, args, observation: dict) -> None:
 def read_meta(folder: str | Path) -> dict:
     """``policy.json`` of a DQN checkpoint, checked for the keys loading needs."""
     path = Path(folder) / META
-    meta = read_json_object(path, f"a DQN policy folder holds {MODEL} and {META}; "
-                                  f"train one with 'warehouse-ops train nav'")
-    if meta.get("policy") != "dqn":
-        raise InputError(f"{path}: key policy: expected 'dqn', got {meta.get('policy')!r}")
+    meta = read_policy_meta(path, f"a DQN policy folder holds {MODEL} and {META}; "
+                                 f"train one with 'warehouse-ops train nav'", policy="dqn")
     obs = meta.get("observation")
     spec_keys = GOAL_SPEC_KEYS if isinstance(obs, dict) and obs.get("mode") == "goal" else SPEC_KEYS
-    for key, sub in (("network", ("n_obs", "n_actions", "hidden")), ("observation", spec_keys)):
-        part = meta.get(key)
-        missing = [k for k in sub if not isinstance(part, dict) or k not in part]
-        if missing:
-            raise InputError(f"{path}: key {key}: missing {', '.join(missing)}")
+    require_keys(path, meta, "network", ("n_obs", "n_actions", "hidden"))
+    require_keys(path, meta, "observation", spec_keys)
     net, obs = meta["network"], meta["observation"]
     if not all(type(net[k]) is int and net[k] > 0 for k in ("n_obs", "n_actions", "hidden")):
         raise InputError(f"{path}: key network: n_obs, n_actions and hidden must be positive integers")

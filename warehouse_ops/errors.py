@@ -30,3 +30,20 @@ def read_json_object(path, missing: str) -> dict:
     if not isinstance(data, dict):
         raise InputError(f"{path}: expected a JSON object")
     return data
+
+
+def read_policy_meta(path, missing: str, **expected) -> dict:
+    """A policy folder's ``policy.json`` (read as :func:`read_json_object`), each key of *expected* holding its value."""
+    meta = read_json_object(path, missing)
+    for key, want in expected.items():
+        if meta.get(key) != want:
+            raise InputError(f"{path}: key {key}: expected {want!r}, got {meta.get(key)!r}")
+    return meta
+
+
+def require_keys(path, meta: dict, key: str, names) -> None:
+    """An InputError naming *path* and *key* unless ``meta[key]`` is an object holding every one of *names*."""
+    part = meta.get(key)
+    missing = [k for k in names if not isinstance(part, dict) or k not in part]
+    if missing:
+        raise InputError(f"{path}: key {key}: missing {', '.join(missing)}")

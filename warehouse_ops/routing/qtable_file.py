@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
-from ..errors import InputError, read_json_object
+from ..errors import InputError, read_policy_meta
 from ..outputs import write_json
 from . import local_view
 
@@ -70,10 +70,8 @@ def save_tables(folder: str | Path, tables: list[QTable], meta: dict) -> None:
 def read_meta(folder: str | Path) -> dict:
     """``policy.json`` of a Q-tables folder, checked for the keys loading needs."""
     path = Path(folder) / META
-    meta = read_json_object(path, f"a qtables policy folder holds {TABLES} and {META}; "
-                                  f"train one with 'warehouse-ops train multi'")
-    if meta.get("policy") != "qtables":
-        raise InputError(f"{path}: key policy: expected 'qtables', got {meta.get('policy')!r}")
+    meta = read_policy_meta(path, f"a qtables policy folder holds {TABLES} and {META}; "
+                                 f"train one with 'warehouse-ops train multi'", policy="qtables")
     n = meta.get("tables")
     if type(n) is not int or n < 1:
         raise InputError(f"{path}: key tables: expected a positive integer, got {n!r}")

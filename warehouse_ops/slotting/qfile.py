@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
-from ..errors import InputError, read_json_object
+from ..errors import InputError, read_policy_meta, require_keys
 from ..outputs import write_json
 from .qgrid import GAMMA, STEP, WALL, SlotGrid
 
@@ -62,15 +62,11 @@ def save_qtable(folder: str | Path, q: np.ndarray, free: np.ndarray, args: dict,
 def read_meta(folder: str | Path) -> dict:
     """``policy.json`` of a max-space Q-table folder, checked for the keys loading needs."""
     path = Path(folder) / META
-    meta = read_json_object(path, f"a maxspace-q policy folder holds {QTABLE} and {META}; "
-                                  f"train one with 'warehouse-ops train slotting'")
-    for key, want in (("decision", "slotting"), ("policy", "maxspace-q")):
-        if meta.get(key) != want:
-            raise InputError(f"{path}: key {key}: expected {want!r}, got {meta.get(key)!r}")
-    state = meta.get("state")
-    missing = [k for k in STATE_KEYS if not isinstance(state, dict) or k not in state]
-    if missing:
-        raise InputError(f"{path}: key state: missing {', '.join(missing)}")
+    meta = read_policy_meta(path, f"a maxspace-q policy folder holds {QTABLE} and {META}; "
+                                 f"train one with 'warehouse-ops train slotting'",
+                            decision="slotting", policy="maxspace-q")
+    require_keys(path, meta, "state", STATE_KEYS)
+    state = meta["state"]
     for key in ("height", "width", "slots"):
         if type(state[key]) is not int or state[key] < 0:
             raise InputError(f"{path}: key state.{key}: expected a whole number >= 0, got {state[key]!r}")
