@@ -23,11 +23,8 @@ def home_cells(layout: Layout, distances: DistanceMaps, n: int) -> list[Cell]:
         banned.update(layout.neighbours(c))
     anchor = (layout.stations_of("outbound") or layout.stations)[0].cells[0]
     dmap = distances.to(anchor)
-    def openness(c):
-        x, y = c
-        return sum(layout.is_free((x + dx, y + dy)) for dx in (-1, 0, 1) for dy in (-1, 0, 1))
     cands = [c for c in layout.free_cells if c not in banned and c not in taken and dmap[c[1], c[0]] >= 0]
-    cands.sort(key=lambda c: (-openness(c), int(dmap[c[1], c[0]]), c[1], c[0]))
+    cands.sort(key=lambda c: (-openness(layout, c), int(dmap[c[1], c[0]]), c[1], c[0]))
     for relax in (False, True):
         for c in cands:
             if len(homes) == n:
@@ -37,6 +34,12 @@ def home_cells(layout: Layout, distances: DistanceMaps, n: int) -> list[Cell]:
             homes.append(c)
             taken.add(c)
     raise ValueError(f"the layout has room for {len(homes)} robots, not {n}")
+
+
+def openness(layout: Layout, cell: Cell) -> int:
+    """Free cells among *cell* and its 8 neighbours: open floor ranks first."""
+    x, y = cell
+    return sum(layout.is_free((x + dx, y + dy)) for dx in (-1, 0, 1) for dy in (-1, 0, 1))
 
 
 def queue_cells(layout: Layout, distances: DistanceMaps, homes: list[Cell], wanted: int) -> dict[str, list[Cell]]:
@@ -52,17 +55,12 @@ def queue_cells(layout: Layout, distances: DistanceMaps, homes: list[Cell], want
     for c in layout.station_cells:
         banned.update(layout.neighbours(c))
     taken: set[Cell] = set()
-
-    def openness(c: Cell) -> int:
-        x, y = c
-        return sum(layout.is_free((x + dx, y + dy)) for dx in (-1, 0, 1) for dy in (-1, 0, 1))
-
     out = {}
     for station in layout.stations:
         dist = np.min([distances.to(c) for c in station.cells], axis=0)
         ys, xs = np.nonzero((dist >= 2) & (dist <= 8))
         cands = [(x, y) for x, y in zip(xs.tolist(), ys.tolist()) if (x, y) not in banned]
-        cands.sort(key=lambda c: (-openness(c), int(dist[c[1], c[0]]), c[1], c[0]))
+        cands.sort(key=lambda c: (-openness(layout, c), int(dist[c[1], c[0]]), c[1], c[0]))
         chosen: list[Cell] = []
         for c in cands:
             if len(chosen) == wanted:
