@@ -125,6 +125,10 @@ BAD_SWEEPS = {
     "seed as a parameter": ("parameters:\n  seed: [1, 2]\n", "vary seed with the sweep's key seeds"),
     "fractional seed": ("seeds: [1, 1.5]\n", "key seeds: seeds are integers"),
     "point out of range": ("parameters:\n  warmup_s: [0, 900]\n", "key parameters.warmup_s (value 900)"),
+    "target of an unknown KPI": ("target: {kpi: on_time, at_least: 0.95}\n", "key target.kpi: unknown KPI"),
+    "target with two bounds": ("target: {kpi: on_time_rate, at_least: 0.9, at_most: 1}\n",
+                               "key target: give exactly one of at_least or at_most"),
+    "target without a bound": ("target: {kpi: on_time_rate}\n", "key target: give exactly one of"),
 }
 
 
@@ -213,3 +217,13 @@ def test_duckdb_reads_the_results(local_run):
     got = duckdb.sql(query).df()
     want = df.groupby(["routing", "robots.count"], as_index=False)["throughput_per_hour"].mean()
     assert got["throughput"].tolist() == pytest.approx(want["throughput_per_hour"].tolist())
+
+
+def test_a_sweep_with_a_target_prints_its_sizing(tmp_path, tiny_text, capsys):
+    (tmp_path / "tiny.yaml").write_text(tiny_text())
+    (tmp_path / "s.yaml").write_text("scenario: tiny.yaml\nparameters:\n  robots.count: [1, 2]\nduration_s: 300\n"
+                                     "target: {kpi: robots, at_least: 2}\n")
+    assert main(["sweep", str(tmp_path / "s.yaml"), "--out", str(tmp_path / "out")]) == 0
+    out = capsys.readouterr().out
+    assert "\nbottom line: The highest mean `throughput_per_hour`" in out
+    assert "the smallest point that keeps `robots` at or above 2 is robots.count=2: 2." in out

@@ -39,3 +39,35 @@ def test_the_bottom_line_names_the_best_point_and_is_on_the_page(tmp_path):
     html = write_sweep_report(tmp_path / "r.parquet", tmp_path / "report.html").read_text()
     assert '<p id="bottom-line"' in html and 'data-quantity="gain_10_20"' in html
     assert 'id="kpi-throughput_per_hour"' in html and "neither direction is better" not in html.split("glossary")[0]
+
+
+def _sized(tmp_path, target: dict):
+    df = synthetic({"robots.count": [10, 20, 30], "layout.chargers": [1, 2]})
+    df["on_time_rate"] = (df["robots.count"] / 10 * 0.3 + df["layout.chargers"] * 0.05 + df["seed"] * 0.001).clip(
+        upper=1.0)  # 10 robots: 0.35 / 0.40; 20: 0.65 / 0.70; 30: 0.95 / 1.0 (+ 0.001 x seed)
+    meta = {"name": "syn", "parameters": ["robots.count", "layout.chargers"], "target": target}
+    write_parquet(df, meta, tmp_path / "r.parquet")
+    return sweep_report_data(*read_results(tmp_path / "r.parquet"))
+
+
+def test_the_sizing_sentence_names_the_smallest_point_meeting_the_target(tmp_path):
+    data = _sized(tmp_path, {"kpi": "on_time_rate", "at_least": 0.95, "at_most": None})
+    assert "on_time_rate" in data.table_kpis
+    row = data.sizing.set_index("series").loc["astar"]
+    assert (row["robots.count"], row["layout.chargers"], bool(row["met"])) == (30, 1, True)
+    line = [plain(s) for s in sweep_bottom_line(data) if "smallest point" in plain(s)][0]
+    assert line.startswith("For `astar`, the smallest point that keeps `on_time_rate` at or above 0.95 is "
+                           "robots.count=30, layout.chargers=1: 0.952 (95% CI 0.95 to 0.954, 3 seeds); its interval crosses "
+                           "the target, so more seeds would tell.")
+    sure = _sized(tmp_path, {"kpi": "on_time_rate", "at_least": 0.9, "at_most": None})
+    assert [plain(s) for s in sweep_bottom_line(sure)][1].endswith("0.952 (95% CI 0.95 to 0.954, 3 seeds).")
+
+
+def test_a_target_no_point_meets_names_the_best_point(tmp_path):
+    data = _sized(tmp_path, {"kpi": "on_time_rate", "at_least": 1.5, "at_most": None})
+    assert not data.sizing["met"].any()
+    line = [plain(s) for s in sweep_bottom_line(data) if "no point" in plain(s)][0]
+    assert line.startswith("For `astar`, no point in the grid keeps `on_time_rate` at or above 1.5; the best is 1")
+    assert line.endswith("at robots.count=30, layout.chargers=2: try a larger grid.")
+    low = _sized(tmp_path, {"kpi": "on_time_rate", "at_least": None, "at_most": 0.5})
+    assert low.sizing.set_index("series").loc["astar", "robots.count"] == 10

@@ -185,7 +185,17 @@ def sweep_command(args) -> int:
     print(f"{sweep.name}: {done.points} points ({done.resumed} already done, {done.ran} run on {args.executor}) "
           f"in {done.wall_s:.1f} s; results in {done.results}")
     print(done.report)
+    print(sweep_lines(done.results))
     return 0
+
+
+def sweep_lines(results: Path) -> str:
+    """The sweep report's bottom line for the terminal, a sentence per line."""
+    from .report.bottom_line import plain  # the report package (plotly) loads only when a sweep ends
+    from .report.sweep_bottom_line import sweep_bottom_line
+    from .report.sweep_data import read_results, sweep_report_data
+    sentences = sweep_bottom_line(sweep_report_data(*read_results(results)))
+    return "\n".join(f"bottom line: {plain(s)}" if i == 0 else f"  {plain(s)}" for i, s in enumerate(sentences))
 
 
 def route_command(args) -> int:

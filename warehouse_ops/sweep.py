@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any
 
-from pydantic import BeforeValidator, Field, ValidationError, field_validator
+from pydantic import BeforeValidator, Field, ValidationError, field_validator, model_validator
 
 from . import limits, yamlfile
 from .catalogue import check_policy_names
@@ -97,6 +97,37 @@ class SweepPolicies(Strict):
         return names
 
 
+class SweepTarget(Strict):
+    """A service level the sweep sizes for: the smallest point whose mean *kpi* meets it."""
+    kpi: str = Field(..., description="a KPI of the catalogue, e.g. on_time_rate")
+    at_least: float | None = Field(None, description="the mean over the seeds must be at or above this")
+    at_most: float | None = Field(None, description="the mean over the seeds must be at or below this")
+
+    @field_validator("kpi")
+    @classmethod
+    def _known_kpi(cls, name: str) -> str:
+        from .kpi_catalogue import CATALOGUE
+        if name not in CATALOGUE:
+            raise ValueError(f"unknown KPI {shown(name)} (see the KPI reference in the docs)")
+        return name
+
+    @model_validator(mode="after")
+    def _one_bound(self):
+        if (self.at_least is None) == (self.at_most is None):
+            raise ValueError("give exactly one of at_least or at_most")
+        return self
+
+    def met(self, value: float) -> bool:
+        """Whether a mean *value* meets the target (NaN never does)."""
+        if not math.isfinite(value):
+            return False
+        return value >= self.at_least if self.at_least is not None else value <= self.at_most
+
+    def words(self) -> str:
+        """'at or above 0.95'."""
+        return f"at or above {self.at_least:g}" if self.at_least is not None else f"at or below {self.at_most:g}"
+
+
 class SweepFile(Strict):
     """A sweep: base scenarios, the keys to vary, policies and seeds."""
     name: str | None = Field(None, description="a short name (default: the sweep file's name)")
@@ -110,6 +141,8 @@ class SweepFile(Strict):
                                                                         "of every point")
     set: dict[str, Any] = Field(default_factory=dict, description="scenario key -> value, fixed for every point")
     point_reports: bool = Field(False, description="write each point's report.html (about 4 MB each)")
+    target: SweepTarget | None = Field(None, description="a service level to size for: the report names, per "
+                                       "series, the smallest point (first parameter first) whose mean meets it")
 
     @field_validator("scenario")
     @classmethod

@@ -185,7 +185,8 @@ def write_results(rows: dict[int, dict], sweep: Sweep, path: Path) -> None:
     kpis = [c for c in df.columns if c not in set(LEADING) | set(sweep.parameters)]
     write_parquet(df, {"name": sweep.name, "description": sweep.config.description, "sweep_file": str(sweep.source),
                        "sets": sweep.sets, "parameters": sweep.parameters, "kpis": kpis,
-                       "points": len(sweep.points), "version": __version__}, path)
+                       "points": len(sweep.points), "version": __version__,
+                       "target": sweep.config.target.model_dump() if sweep.config.target else None}, path)
 
 
 def write_parquet(df: pd.DataFrame, meta: dict, path: Path) -> None:

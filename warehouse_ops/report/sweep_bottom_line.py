@@ -1,4 +1,4 @@
-"""The sweep report's bottom line, in words computed from its data: the best point, then the knee of each series.
+"""The sweep report's bottom line, in words computed from its data: the best point, the sizing, the knees.
 
 The best point is the grid cell (series and parameter values) with the
 highest mean throughput over the seeds (the first in the grid on ties). The
@@ -7,6 +7,9 @@ past the knee (from the knee to the largest fleet) against the largest gain
 of one step before it, e.g.
 "throughput stops growing past 100 robots: +2% from 100 to 120 against +30%
 from 40 to 60"; a curve without a knee says it still rises at the end.
+When the sweep file gives a ``target`` (say on_time_rate at least 0.95), a
+sentence per series names the smallest point whose mean meets it
+(:func:`~warehouse_ops.report.sweep_data.sizing`), or the best one if none does.
 """
 from __future__ import annotations
 
@@ -65,15 +68,38 @@ def best_point(data: SweepReportData) -> Sentence:
                      Number(f"{value:.3g}", tp, str(row["series"]), "mean", value), f" {unit(tp)}".rstrip()]
     if at:
         out.append(f" at {at}")
-    if pd.notna(row[f"{tp}_low"]):
-        out += [" (", Term("95% CI", "abbr", "95% Student t interval of the mean over the seeds"),
-                f" {row[f'{tp}_low']:.3g} to {row[f'{tp}_high']:.3g}, {int(row['seeds'])} seeds)"]
-    return out + ["."]
+    return out + _ci(row[f"{tp}_low"], row[f"{tp}_high"], int(row["seeds"])) + ["."]
+
+
+def _ci(low: float, high: float, seeds: int) -> Sentence:
+    """' (95% CI 0.94 to 0.98, 3 seeds)', or nothing with one seed."""
+    if pd.isna(low):
+        return []
+    return [" (", Term("95% CI", "abbr", "95% Student t interval of the mean over the seeds"),
+            f" {low:.3g} to {high:.3g}, {seeds} seeds)"]
+
+
+def sizing_sentence(data: SweepReportData, row) -> Sentence:
+    """'For `s`, the smallest point that keeps `on_time_rate` at or above 0.95 is robots.count=30: 0.962 (...).'"""
+    target, series = data.target, str(row["series"])
+    at = ", ".join(f"{p}={_count(row[p])}" for p in data.parameters) or "the only point"
+    value = float(row["mean"])
+    head: Sentence = ["For ", Term(series, "policy"), ", "]
+    number = Number(f"{value:.3g}", target.kpi, series, "target_mean", value)
+    if row["met"]:
+        unsure = pd.notna(row["low"]) and not (target.met(float(row["low"])) and target.met(float(row["high"])))
+        return head + ["the smallest point that keeps ", Term(target.kpi, "kpi"), f" {target.words()} is {at}: ",
+                       number, *_ci(row["low"], row["high"], int(row["seeds"])),
+                       "; its interval crosses the target, so more seeds would tell." if unsure else "."]
+    return head + ["no point in the grid keeps ", Term(target.kpi, "kpi"), f" {target.words()}; the best is ",
+                   number, *_ci(row["low"], row["high"], int(row["seeds"])), f" at {at}: try a larger grid."]
 
 
 def sweep_bottom_line(data: SweepReportData) -> list[Sentence]:
-    """The best point, then a knee sentence per series of the throughput-over-robots curve."""
+    """The best point, the smallest point meeting the sweep's target (if any), then a knee sentence per series."""
     out = [best_point(data)]
+    if data.sizing is not None:
+        out += [sizing_sentence(data, row) for _, row in data.sizing.iterrows()]
     c = data.curves[(data.curves["parameter"] == KNEE_PARAMETER) & (data.curves["kpi"] == data.throughput)]
     for series, g in c.groupby("series", sort=False):
         g = g.sort_values("order")

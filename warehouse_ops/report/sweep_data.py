@@ -23,7 +23,7 @@ import pandas as pd
 
 from warehouse_ops.kpi_catalogue import shown_in
 from warehouse_ops.stats import t_interval
-from warehouse_ops.sweep import META_KEY
+from warehouse_ops.sweep import META_KEY, SweepTarget
 
 SERIES_KEYS = ("scenario", "routing", "slotting")
 KNEE_PARAMETER = "robots.count"
@@ -136,6 +136,30 @@ def summary(df: pd.DataFrame, parameters: list[str], kpis: list[str]) -> pd.Data
     return pd.DataFrame(rows)
 
 
+def sizing(df: pd.DataFrame, parameters: list[str], target: SweepTarget) -> pd.DataFrame:
+    """Per series: the smallest point whose mean target KPI meets *target* (``met`` False: the best point instead).
+
+    Points are ordered by their parameter values, the first parameter first (numbers ascending, other values
+    in grid order), so on robots x chargers the smallest fleet comes first, then the fewest chargers.
+    """
+    columns = ["series", *parameters, "met", "seeds", "mean", "low", "high"]
+    if target.kpi not in df:
+        return pd.DataFrame(columns=columns)
+    table = summary(df, parameters, [target.kpi])
+    rank = {p: {v: i for i, v in enumerate(_ordered(df[p]))} for p in parameters}
+    table["_rank"] = [tuple(rank[p][row[p]] for p in parameters) for _, row in table.iterrows()]
+    better = -1.0 if target.at_least is not None else 1.0
+    rows = []
+    for series, g in table.groupby("series", sort=False):
+        g = g.sort_values("_rank", kind="stable")
+        ok = g[[target.met(float(v)) for v in g[target.kpi]]]
+        met = len(ok) > 0
+        pick = ok.iloc[0] if met else g.loc[(better * g[target.kpi]).fillna(np.inf).idxmin()]
+        rows.append({"series": series, **{p: pick[p] for p in parameters}, "met": met, "seeds": int(pick["seeds"]),
+                     "mean": pick[target.kpi], "low": pick[f"{target.kpi}_low"], "high": pick[f"{target.kpi}_high"]})
+    return pd.DataFrame(rows, columns=columns)
+
+
 @dataclass
 class SweepReportData:
     """Everything the sweep report shows."""
@@ -151,6 +175,10 @@ class SweepReportData:
     heatmaps: dict[str, pd.DataFrame]
     summary: pd.DataFrame
     table_kpis: list[str]
+    target: SweepTarget | None = None
+    """the sweep file's service level, if it gives one"""
+    sizing: pd.DataFrame | None = None
+    """per series, the smallest point that meets the target (see :func:`sizing`)"""
 
 
 def _varies(df: pd.DataFrame, kpi: str, parameters: list[str]) -> bool:
@@ -167,6 +195,9 @@ def sweep_report_data(df: pd.DataFrame, meta: dict) -> SweepReportData:
     rest = {"throughput_per_hour", "goals_reached"}
     kpis = [tp] + [k for k in shown_in("sweep") if k in df and k not in rest and _varies(df, k, parameters)]
     table_kpis = [tp] + [k for k in shown_in("sweep_table") if k in df and k not in rest]
+    target = SweepTarget(**meta["target"]) if meta.get("target") else None
+    if target and target.kpi in df and target.kpi not in table_kpis:
+        table_kpis.append(target.kpi)
     curve = curves(df, parameters, kpis)
     info = {"name": meta.get("name", "sweep"), "description": meta.get("description", ""),
             "points": len(df), "grid_points": meta.get("points", len(df)),
@@ -175,4 +206,5 @@ def sweep_report_data(df: pd.DataFrame, meta: dict) -> SweepReportData:
             "sets": meta.get("sets", []), "version": meta.get("version", ""),
             "wall_time_s": float(df["wall_time_s"].sum()) if "wall_time_s" in df else float("nan")}
     return SweepReportData(info, parameters, tp, kpis, curve, knees(curve, tp), heatmaps(df, parameters, tp),
-                           summary(df, parameters, table_kpis), table_kpis)
+                           summary(df, parameters, table_kpis), table_kpis, target,
+                           sizing(df, parameters, target) if target else None)
