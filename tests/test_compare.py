@@ -1,5 +1,6 @@
 """compare: common random numbers, the paired statistics they buy, the CLI's files and its bad input."""
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -31,6 +32,8 @@ def test_labels_name_only_what_varies():
     assert [c.label for c in combinations(["astar", "astar-reserve"], ["abc"])] == ["astar", "astar-reserve"]
     assert [c.label for c in combinations(["astar"], ["abc", "random"])] == ["abc", "random"]
     assert combinations(["a", "b"], ["x", "y"])[1] == Combination("a", "y", "a + y")
+    assert [c.label for c in combinations(["a"], ["x"], ["k=1", "k=2"])] == ["k=1", "k=2"]
+    assert combinations(["a", "b"], ["x"], ["k=1", "k=2"])[3] == Combination("b", "x", "b + k=2", "k=2")
 
 
 def _rows(events, name, columns):
@@ -137,6 +140,11 @@ def test_a_row_of_kpis_csv_is_reproduced_by_run_with_its_seed(tiny_scenario, tmp
     (["--routing", "astar", "--executor", "dask"], "invalid choice: 'dask'"),
     (["--routing", "astar", "--set", "robots.count=-1"], "robots.count"),
     (["--routing", "astar", "--set", "robots.legs=2"], "unknown key"),
+    (["--routing", "astar", "--vary", "robots.count"], "--vary 'robots.count': give KEY=V1,V2,..."),
+    (["--routing", "astar", "--vary", "robots.count=2"], "give at least two values"),
+    (["--routing", "astar", "--vary", "robots.count=2,2"], "2 given more than once"),
+    (["--routing", "astar", "--vary", "robots.count=2,-1"], "robots.count"),
+    (["--routing", "astar", "--vary", "robots.legs=1,2"], "unknown key"),
     ([], "the following arguments are required: --routing"),
 ])
 def test_bad_input_exits_2_and_leaves_earlier_outputs(tiny_scenario, tmp_path, capsys, argv, message):
@@ -147,6 +155,12 @@ def test_bad_input_exits_2_and_leaves_earlier_outputs(tiny_scenario, tmp_path, c
     assert message in err and len(err) < 500, err[:500]
     assert (out / "kpis.csv").read_text() == "earlier\n"
     assert sorted(p.name for p in out.iterdir()) == ["kpis.csv"]
+
+
+def test_a_variant_must_keep_the_floor(capsys):
+    small = Path(__file__).resolve().parents[1] / "scenarios" / "small.yaml"
+    err = bad_input(capsys, "compare", small, "--routing", "astar", "--vary", "layout.generate.front_width=10,12")
+    assert "--vary 'layout.generate.front_width=10'" in err and "changes the floor" in err and "sweep" in err
 
 
 def test_bad_scenario_and_policy_folders_exit_2(tiny_scenario, tmp_path, capsys):
@@ -168,3 +182,21 @@ def test_replications_in_parallel_equal_those_in_process(tiny_scenario):
     pd.testing.assert_frame_equal(one, two)
     assert np.isfinite(one["cycle_time_mean_s"]).all()
     assert set(headline()) - {"wall_time_s"} <= set(one.columns)
+
+
+def test_variants_of_the_scenario_are_compared_with_common_random_numbers(tiny_scenario, tmp_path, capsys):
+    out = tmp_path / "cmp"
+    code, stdout, stderr = run_cli(capsys, "compare", tiny_scenario, "--routing", "astar", "--replications", 2,
+                                   "--vary", "robots.count=1,2", "--out", out, "--set", "duration_s=200")
+    assert code == 0, stderr
+    kpis = pd.read_csv(out / "kpis.csv")
+    assert kpis[["policy", "variant", "robots"]].values.tolist() == [
+        ["robots.count=1", "robots.count=1", 1], ["robots.count=1", "robots.count=1", 1],
+        ["robots.count=2", "robots.count=2", 2], ["robots.count=2", "robots.count=2", 2]]
+    assert kpis["seed"].tolist() == replication_seeds(3, 2) * 2
+    assert kpis.groupby("seed")["orders_arrived"].nunique().eq(1).all(), "the same orders in every variant"
+    summary = pd.read_csv(out / "summary.csv")
+    row = summary[(summary["kpi"] == "robots") & (summary["policy"] == "robots.count=2")].iloc[0]
+    assert row["diff"] == 1
+    assert json.loads((out / "compare.json").read_text())["variants"] == ["robots.count=1", "robots.count=2"]
+    assert "baseline robots.count=1" in stdout

@@ -44,6 +44,8 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--executor", default="local", choices=("local", "ray"), help="local (process pool, default) or ray (RAY_ADDRESS if set)")
     compare.add_argument("--out", help="output folder (default reports/compare-<scenario name>)")
     compare.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario key (repeatable)")
+    compare.add_argument("--vary", metavar="KEY=V1,V2,...", help="also compare variants of the scenario, one per value "
+                         "of KEY (the first is the baseline), e.g. orders.batching=line,order; not layout keys")
     compare.add_argument("--policy", action="append", default=[], metavar="DIR",
                          help="folder of a trained policy (repeatable); learned policies without one are trained and cached")
 

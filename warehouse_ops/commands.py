@@ -61,6 +61,7 @@ def compare_command(args) -> int:
         learned_dirs,
         parse_names,
         run_comparison,
+        scenario_variants,
         write_comparison,
     )
     from .overrides import flagged
@@ -73,13 +74,15 @@ def compare_command(args) -> int:
     routing = parse_names(args.routing, "--routing", ROUTING)
     slotting = parse_names(args.slotting or scenario.policies.slotting, "--slotting", SLOTTING)
     layout = build_layout(scenario)
+    variants = scenario_variants(args.scenario, sets, args.vary, layout, build_layout)
     say = lambda text: print(text, file=sys.stderr)  # noqa: E731
     given = dirs_by_policy(args.policy)
     out = Path(args.out) if args.out else default_out("compare", scenario.name)
     with staged(out) as tmp:  # first: an unwritable --out fails before the work, not after
         dirs = learned_dirs(routing + slotting, given, scenario, layout, DEFAULT_CACHE, say)
         curves = training_curves(dirs)  # before the runs: a broken curves.csv fails at once
-        result = run_comparison(scenario, layout, routing, slotting, args.replications, dirs, args.executor)
+        result = run_comparison(scenario, layout, routing, slotting, args.replications, dirs, args.executor,
+                                variants=variants)
         write_comparison(result, scenario, layout, tmp, curves)
     print(comparison_lines(result))
     print(out / "report.html")

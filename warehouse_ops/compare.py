@@ -1,4 +1,4 @@
-"""``compare``: a grid of routing x slotting policies, N replications each, with common random numbers.
+"""``compare``: a grid of routing x slotting policies (x scenario variants), N replications each, with common random numbers.
 
 Replication i of every policy combination runs with the same seed,
 ``SeedSequence(root).spawn(N)[i]`` turned into an integer, so all of them
@@ -7,6 +7,12 @@ through ``parallel.run_jobs`` (local processes or Ray). Each worker reduces
 its event log to a ``RunExtract``; this module writes ``kpis.csv`` (one row
 per combination x replication), ``summary.csv`` (``summary.summarise``),
 the report, the resolved scenario and ``compare.json`` (run metadata).
+
+``--vary KEY=V1,V2,...`` adds variants of the scenario to the grid (say
+``orders.batching=line,order,wave``): each is the scenario with that one
+override, run with the same seeds, so the report's paired differences
+set a variant against the first one as they set policies against the
+baseline. Every variant must keep the floor: a layout key is a sweep's job.
 """
 from __future__ import annotations
 
@@ -34,21 +40,33 @@ from .summary import ID_COLUMNS, summarise
 
 @dataclass(frozen=True)
 class Combination:
-    """One routing x slotting pair, with the label the outputs use for it."""
+    """One routing x slotting pair (and scenario variant, ``KEY=VALUE`` or ""), with the label the outputs use."""
     routing: str
     slotting: str
     label: str
+    variant: str = ""
 
 
-def combinations(routing: list[str], slotting: list[str]) -> list[Combination]:
-    """The grid, routing outer, slotting inner; labels name only what varies."""
-    def label(r: str, s: str) -> str:
-        if len(slotting) == 1:
-            return r
-        if len(routing) == 1:
-            return s
-        return f"{r} + {s}"
-    return [Combination(r, s, label(r, s)) for r in routing for s in slotting]
+def combinations(routing: list[str], slotting: list[str], variants: list[str] = ("",)) -> list[Combination]:
+    """The grid, routing outer, slotting, then variants inner; labels name only what varies (routing if nothing)."""
+    def label(r: str, s: str, v: str) -> str:
+        parts = [p for p, n in ((r, len(routing)), (s, len(slotting)), (v, len(variants))) if n > 1]
+        return " + ".join(parts) or r
+    return [Combination(r, s, label(r, s, v), v) for r in routing for s in slotting for v in variants]
+
+
+def parse_vary(text: str) -> tuple[str, list[str]]:
+    """``--vary KEY=V1,V2,...``: the key and its values (at least two, none repeated)."""
+    key, eq, values = text.partition("=")
+    items = [v.strip() for v in values.split(",")]
+    if not eq or not key.strip() or not all(items):
+        raise InputError(f"--vary {shown(text)}: give KEY=V1,V2,... (e.g. --vary orders.batching=line,order,wave)")
+    if len(items) < 2:
+        raise InputError(f"--vary {shown(text)}: give at least two values to compare")
+    repeated = sorted(v for v, count in Counter(items).items() if count > 1)
+    if repeated:
+        raise InputError(f"--vary {shown(text)}: {cut(', '.join(repeated))} given more than once")
+    return key.strip(), items
 
 
 def parse_names(text: str, flag: str, registry) -> list[str]:
@@ -118,7 +136,7 @@ def run_job(job: Job) -> RunExtract:
 
 
 def variant(scenario: Scenario, combo: Combination, seed: int) -> Scenario:
-    """The scenario with *combo*'s policies and *seed*."""
+    """The scenario (of *combo*'s variant) with *combo*'s policies and *seed*."""
     out = scenario.model_copy(deep=True)
     out.policies.routing = combo.routing
     out.policies.slotting = combo.slotting
@@ -136,14 +154,17 @@ def throughput_edges(scenario: Scenario) -> np.ndarray:
     return bin_edges(0.0, scenario.duration_s, float(width))
 
 
-def make_jobs(scenario: Scenario, layout: Layout, combos: list[Combination], seeds: list[int],
+def make_jobs(scenarios: dict[str, Scenario], layout: Layout, combos: list[Combination], seeds: list[int],
               dirs: dict[str, str], edges: np.ndarray) -> list[Job]:
-    """Every (combination, replication) job; replication 1 of each is drawn in detail, of the first replayed."""
+    """Every (combination, replication) job; replication 1 of each is drawn in detail, of the first replayed.
+
+    *scenarios* maps each variant (``""`` if none) to its scenario.
+    """
     jobs = []
     for c, combo in enumerate(combos):
         policy_dirs = {d: dirs[n] for d, n in (("routing", combo.routing), ("slotting", combo.slotting)) if n in dirs}
         for i, seed in enumerate(seeds):
-            jobs.append(Job(variant(scenario, combo, seed), layout, c, i + 1, policy_dirs, edges,
+            jobs.append(Job(variant(scenarios[combo.variant], combo, seed), layout, c, i + 1, policy_dirs, edges,
                             detail=i == 0, replay=i == 0 and c == 0))
     return jobs
 
@@ -154,7 +175,8 @@ def kpis_frame(extracts: list[RunExtract], combos: list[Combination]) -> pd.Data
     for e in sorted(extracts, key=lambda e: (e.combo, e.replication)):
         c = combos[e.combo]
         rows.append({"routing": c.routing, "slotting": c.slotting, "policy": c.label,
-                     "replication": e.replication, "seed": e.seed, **e.kpis})
+                     "replication": e.replication, "seed": e.seed, **({"variant": c.variant} if c.variant else {}),
+                     **e.kpis})
     frame = pd.DataFrame(rows)
     return frame[list(ID_COLUMNS) + [k for k in frame.columns if k not in ID_COLUMNS]]
 
@@ -175,14 +197,17 @@ class Comparison:
 
 def run_comparison(scenario: Scenario, layout: Layout, routing: list[str], slotting: list[str],
                    replications: int, dirs: dict[str, str] | None = None, executor: str = "local",
-                   workers: int | None = None, progress: bool | None = None) -> Comparison:
-    """Run the grid; *dirs* maps learned policy names to their trained folders."""
+                   workers: int | None = None, progress: bool | None = None,
+                   variants: dict[str, Scenario] | None = None) -> Comparison:
+    """Run the grid; *dirs* maps learned policy names to their trained folders, *variants* ``KEY=VALUE`` texts to
+    the scenario with that override (:func:`scenario_variants`; none: *scenario* alone)."""
     check_replications(replications)
     dirs = dirs or {}
-    combos = combinations(routing, slotting)
+    variants = variants or {"": scenario}
+    combos = combinations(routing, slotting, list(variants))
     seeds = replication_seeds(scenario.seed, replications)
     edges = throughput_edges(scenario)
-    jobs = make_jobs(scenario, layout, combos, seeds, dirs, edges)
+    jobs = make_jobs(variants, layout, combos, seeds, dirs, edges)
     started = time.perf_counter()
     extracts = [r for _, r in run_jobs(run_job, jobs, executor, workers, progress, label="runs")]
     wall = time.perf_counter() - started
@@ -191,12 +216,31 @@ def run_comparison(scenario: Scenario, layout: Layout, routing: list[str], slott
     meta = {"version": __version__, "scenario": scenario.name, "description": scenario.description,
             "root_seed": scenario.seed, "seeds": seeds, "replications": replications,
             "routing": routing, "slotting": slotting, "policies": [c.label for c in combos],
-            "baseline": combos[0].label, "policy_dirs": dirs, "executor": executor,
+            "baseline": combos[0].label, "variants": [v for v in variants if v], "policy_dirs": dirs,
+            "executor": executor,
             "duration_s": scenario.duration_s, "warmup_s": scenario.warmup_s,
             "robots": scenario.robots.count, "humans": scenario.humans.count,
             "wall_time_s": wall, "run_wall_time_s": float(kpis["wall_time_s"].sum()),
             "python": platform.python_version(), "command": " ".join(sys.argv)}
     return Comparison(combos, seeds, kpis, summary, extracts, edges, wall, meta)
+
+
+def scenario_variants(path: Path, sets: list, vary: str | None, layout: Layout, build_layout) -> dict[str, Scenario]:
+    """``--vary``'s variants: ``KEY=VALUE`` -> the scenario with that override; each must keep *layout*'s floor."""
+    from .overrides import Flagged
+    from .scenario import load_scenario
+    if vary is None:
+        return {}
+    key, values = parse_vary(vary)
+    out = {}
+    for value in values:
+        text = f"{key}={value}"
+        scenario = load_scenario(path, [*sets, Flagged(text, f"--vary {cut(vary)}")])
+        if build_layout(scenario).to_text() != layout.to_text():
+            raise InputError(f"--vary {shown(text)}: changes the floor, and a comparison runs every policy on one "
+                             f"floor: vary layout keys with a sweep (docs/sweeps.md)")
+        out[text] = scenario
+    return out
 
 
 def write_comparison(result: Comparison, scenario: Scenario, layout: Layout, folder: Path,

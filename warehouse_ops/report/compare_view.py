@@ -197,7 +197,8 @@ def compare_view(result, layout, curves: dict[str, pd.DataFrame]) -> CompareView
             replay, replay_label = runs[0].replay, label
     bar_kpis = [k for k in kpi_catalogue.shown_in("bars") if k in result.kpis and result.kpis[k].notna().any()]
     return CompareView(
-        labels=labels, styles=policy_styles({c.label: (c.routing, c.slotting) for c in result.combos}),
+        labels=labels, styles=policy_styles({c.label: (c.routing, f"{c.slotting} {c.variant}".strip())
+                                           for c in result.combos}),
         verdicts=verdict_rows(result.summary, labels), bottom=bottom_line(result.summary),
         costs=cost_rows(result.summary, labels), kpis=result.kpis, summary=result.summary,
         bar_kpis=bar_kpis, cycle=cycle, edges=edges, throughput=throughput, warmup_s=result.meta["warmup_s"],
