@@ -1,8 +1,12 @@
-"""Task assignment: pending tasks meet idle robots.
+"""Trip assignment: pending trips meet idle robots.
+
+A trip (:class:`~warehouse_ops.tasks.Trip`) is one line, or with batching
+several picks carried in one tote; the rules see it as its first task (its
+first stop: the seed line's slot for picks, the dock for a put-away) due at
+the earliest due time of its lines. Below, "task" means such a trip.
 
 ``nearest`` (default): the oldest pending task goes to the idle robot with
-the shortest true path to the task's first stop (its slot for a pick, its
-dock for a put-away); ties go to the robot idle longest. ``fifo``: the oldest
+the shortest true path to the task's first stop; ties go to the robot idle longest. ``fifo``: the oldest
 task goes to the robot idle longest. ``edd``: the task due earliest goes
 first (tasks without a due time last, oldest first), to the nearest robot as
 in ``nearest``. Assignment runs whenever a task arrives or a robot becomes idle.
@@ -21,7 +25,7 @@ import math
 import numpy as np
 
 from .policy import Policy
-from .tasks import Task
+from .tasks import Trip
 
 
 class DispatchRule(Policy):
@@ -34,15 +38,15 @@ class DispatchRule(Policy):
         super().__init__(settings)
         self.world = world
 
-    def choose(self, task: Task, robots: list) -> object:
+    def choose(self, task: Trip, robots: list) -> object:
         """The robot of *robots* (idle, longest idle first; at least one) that takes *task*."""
         raise NotImplementedError
 
-    def queue_key(self, task: Task) -> float:
+    def queue_key(self, task: Trip) -> float:
         """Where *task* waits: pending tasks go out in ascending key, equal keys oldest first (here: all equal)."""
         return 0.0
 
-    def first_stop(self, task: Task):
+    def first_stop(self, task: Trip):
         """The cell a robot drives to first for *task*: its slot for a pick, its dock for a put-away."""
         if task.kind == "pick":
             return self.world.storage.slots[task.slot].access
@@ -65,7 +69,7 @@ class Fifo(DispatchRule):
     ``cycle_time_mean_s``, ``travel_cells`` (longer empty trips than ``nearest``).
     """
 
-    def choose(self, task: Task, robots: list) -> object:
+    def choose(self, task: Trip, robots: list) -> object:
         return robots[0]
 
 
@@ -85,7 +89,7 @@ class Nearest(DispatchRule):
     ``cycle_time_mean_s``, ``travel_cells``.
     """
 
-    def choose(self, task: Task, robots: list) -> object:
+    def choose(self, task: Trip, robots: list) -> object:
         if len(robots) == 1:
             return robots[0]
         world = self.world
@@ -117,7 +121,7 @@ class Edd(Nearest):
     ``on_time_rate``, ``lateness_mean_s``, ``lateness_p95_s``.
     """
 
-    def queue_key(self, task: Task) -> float:
+    def queue_key(self, task: Trip) -> float:
         return math.inf if task.due is None else task.due
 
 
@@ -127,12 +131,12 @@ class Dispatcher:
     def __init__(self, world, rule: DispatchRule):
         self.world = world
         self.rule = rule
-        self.pending: list[Task] = []
+        self.pending: list[Trip] = []
         self.idle: dict[str, object] = {}
         self.cap = {s.id: s.capacity + len(world.queue_cells[s.id].items) for s in world.layout.stations}
         self.heading = {s.id: 0 for s in world.layout.stations}
 
-    def submit(self, task: Task) -> None:
+    def submit(self, task: Trip) -> None:
         """A new task waits for a robot."""
         bisect.insort(self.pending, task, key=self.rule.queue_key)
         self._assign()
@@ -142,12 +146,12 @@ class Dispatcher:
         self.idle[robot.name] = robot
         self._assign()
 
-    def station_served(self, task: Task) -> None:
+    def station_served(self, task: Trip) -> None:
         """A robot finished its visit to *task*'s station: one more may head there."""
         self.heading[task.station.id] -= 1
         self._assign()
 
-    def _next_task(self) -> Task | None:
+    def _next_task(self) -> Trip | None:
         """The first pending task (in the rule's queue order) whose station is below its cap."""
         for k, task in enumerate(self.pending):
             sid = task.station.id

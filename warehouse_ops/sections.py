@@ -163,6 +163,9 @@ class RobotConfig(Strict):
     patience_s: Annotated[float, Step()] = Field(3.0, gt=0, description="wait for a taken cell before replanning")
     dispatch: str = Field("nearest", description="task assignment rule: " + _names(DISPATCH))
     station_wip: int = Field(3, ge=1, description="robots heading to one station at most, per hand-over cell")
+    tote_capacity: int = Field(1, ge=1, description="order lines a robot carries on one trip (its tote); with "
+                               "`orders.batching` `order` or `wave` it picks up to this many lines before the "
+                               "station. 1: one line per trip")
     return_home: bool = Field(True, description="idle robots drive back to their home cell")
 
     @field_validator("dispatch")
@@ -354,11 +357,26 @@ class OrdersConfig(Strict):
     backlog: BacklogConfig = Field(default_factory=BacklogConfig)
     replay: ReplayConfig | None = None
     lifelong: LifelongConfig = Field(default_factory=LifelongConfig)
+    batching: Literal["line", "order", "wave"] = Field(
+        "line", description="how outbound lines share trips (up to `robots.tote_capacity` lines each): line (one "
+        "line per trip), order (the lines of one order together, split when they overflow the tote), or wave "
+        "(every `wave_s`, all open lines grouped by `wave_rule`); put-aways always go one per trip")
+    wave_s: float | None = Field(None, gt=0, description="seconds between waves (needed by batching `wave`): the "
+                                 "lines that arrived since the last wave wait for the next one")
+    wave_rule: Literal["seed"] = Field(
+        "seed", description="how a wave groups lines into trips: seed (nearest-neighbour seed batching: the "
+        "oldest open line seeds a trip, which takes the line nearest to any of its picks until the tote is full)")
 
     @model_validator(mode="after")
     def _replay_file(self):
         if self.mode == "replay" and self.replay is None:
             raise ValueError("mode 'replay' needs replay.file")
+        return self
+
+    @model_validator(mode="after")
+    def _wave(self):
+        if self.batching == "wave" and self.wave_s is None:
+            raise KeyedError(("wave_s",), "batching 'wave' needs wave_s (seconds between waves)")
         return self
 
 

@@ -9,6 +9,7 @@ from .agents.robots import Robot
 from .catalogue import DISPATCH, ROUTING, SLOTTING
 from .clock import Clock
 from .dispatch import Dispatcher
+from .batching import Batcher
 from .distances import DistanceMaps
 from .errors import InputError
 from .eventlog import EventLog
@@ -80,6 +81,7 @@ class World:
             self.queue_cells[sid].items.extend(cells)
         rule = scenario.robots.dispatch
         self.dispatcher = Dispatcher(self, DISPATCH.make(rule, self, policies.settings(DISPATCH, rule)))
+        self.batcher = Batcher(self, self.dispatcher.submit)
         self.open_lines: dict[str, int] = {}
         self.deadlocks_seen: dict[frozenset, float] = {}
         self.orders: dict[str, Order] = {}
@@ -103,6 +105,7 @@ class World:
         fleet = self.router.drive_fleet(self)
         if fleet is not None:
             self.env.process(fleet)
+        self.batcher.start()
         self.source.start()
 
     def _stock_slots(self) -> None:
@@ -197,7 +200,7 @@ class World:
         self.open_lines[order.id] = len(tasks)
         for task in tasks:
             self._station_load[task.station.id] += 1
-            self.dispatcher.submit(task)
+        self.batcher.add(tasks)
 
     def task_done(self, task: Task) -> None:
         """A robot finished a task; complete its order when it was the last one."""

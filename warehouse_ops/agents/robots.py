@@ -6,7 +6,8 @@ import simpy
 
 from ..layout import Cell
 from ..motion import START_HEADING, Motion, face
-from ..tasks import Task
+from ..sequencing import sequence
+from ..tasks import Task, Trip
 
 
 class Robot:
@@ -51,24 +52,25 @@ class Robot:
         return self.world.config.robots.return_home or cell in self.world.layout.station_cells \
             or cell in self.world.layout.access_cells
 
-    def serve(self, task: Task):
-        """Process: one task from assignment to hand-over."""
+    def serve(self, trip: Trip):
+        """Process: one trip from assignment to hand-over (its picks in planned order) or to its put-away."""
         w = self.world
         log, env = w.log, w.env
-        slot = w.storage.slots[task.slot]
+        tasks = self.plan(trip)
         x, y = self.cell
-        log.add(env.now, "task_assigned", self.name, x, y, order=task.order, slot=slot.id,
-                qty=task.qty, sku=task.sku, kind=task.kind)
-        if task.kind == "pick":
-            yield from self.travel(slot.access)
-            yield env.timeout(w.config.robots.pick_s)
-            w.storage.pick(task.slot, task.sku, task.qty)
-            log.add(env.now, "pick", self.name, *slot.access, order=task.order, slot=slot.id,
-                    qty=task.qty, sku=task.sku)
-            cell = yield from self.visit_station(task, w.config.stations.pick_service_s)
-            log.add(env.now, "handover", self.name, *cell, order=task.order, qty=task.qty, sku=task.sku)
+        for task in tasks:
+            log.add(env.now, "task_assigned", self.name, x, y, order=task.order, slot=w.storage.slots[task.slot].id,
+                    qty=task.qty, sku=task.sku, kind=task.kind)
+        if trip.kind == "pick":
+            for task in tasks:
+                yield from self.pick(task)
+            cell = yield from self.visit_station(trip, w.config.stations.pick_service_s)
+            for task in tasks:
+                log.add(env.now, "handover", self.name, *cell, order=task.order, qty=task.qty, sku=task.sku)
         else:
-            cell = yield from self.visit_station(task, w.config.stations.dock_service_s)
+            task = tasks[0]
+            slot = w.storage.slots[task.slot]
+            cell = yield from self.visit_station(trip, w.config.stations.dock_service_s)
             log.add(env.now, "receive", self.name, *cell, order=task.order, qty=task.qty, sku=task.sku)
             yield from self.travel(slot.access)
             yield env.timeout(w.config.robots.drop_s)
@@ -76,10 +78,30 @@ class Robot:
             log.add(env.now, "drop", self.name, *slot.access, order=task.order, slot=slot.id,
                     qty=task.qty, sku=task.sku)
         x, y = self.cell
-        log.add(env.now, "task_done", self.name, x, y, order=task.order, kind=task.kind)
-        w.task_done(task)
+        for task in tasks:
+            log.add(env.now, "task_done", self.name, x, y, order=task.order, kind=task.kind)
+            w.task_done(task)
 
-    def visit_station(self, task: Task, mean_s: float):
+    def plan(self, trip: Trip) -> list[Task]:
+        """The trip's tasks in the order it serves them: picks sequenced from here to the station."""
+        if len(trip.tasks) == 1:
+            return list(trip.tasks)
+        w = self.world
+        stops = [w.storage.slots[t.slot].access for t in trip.tasks]
+        order = sequence(self.cell, stops, trip.station.cells[0], w.distances.distance)
+        return [trip.tasks[i] for i in order]
+
+    def pick(self, task: Task):
+        """Process: drive to the task's slot and take its units."""
+        w = self.world
+        slot = w.storage.slots[task.slot]
+        yield from self.travel(slot.access)
+        yield w.env.timeout(w.config.robots.pick_s)
+        w.storage.pick(task.slot, task.sku, task.qty)
+        w.log.add(w.env.now, "pick", self.name, *slot.access, order=task.order, slot=slot.id,
+                  qty=task.qty, sku=task.sku)
+
+    def visit_station(self, task: Task | Trip, mean_s: float):
         """Process: queue for a cell of the task's station, drive there, be served."""
         w = self.world
         store = w.station_cells[task.station.id]
