@@ -27,6 +27,29 @@ def inline_scenario(layout: str, **sections):
     return scenario_from_dict(data)
 
 
+def run_generated(cfg, **sections):
+    """Simulate 400 s on the layout *cfg* generates (``slot_capacity`` 8): the result, or None when the
+    generator's parameters are infeasible or the floor has no room for the agents (input errors tested elsewhere).
+
+    *sections* are the scenario's other top-level sections (``robots`` and ``humans`` with their counts).
+    """
+    from warehouse_ops.generate import generate_layout_text
+    from warehouse_ops.simulation import simulate
+    try:
+        text = generate_layout_text(cfg)
+    except Exception:  # infeasible generator parameters: not the caller's subject
+        return None
+    data = {"name": "prop", "duration_s": 400, "layout": {"text": text, "slot_capacity": 8}, **sections}
+    agents = data["robots"]["count"] + data.get("humans", {}).get("count", 0)
+    budget = 60 * (agents + 1) * 400  # kernel events: far above any real run, so a hang fails
+    try:
+        return simulate(scenario_from_dict(data), max_events=budget)
+    except Exception as err:
+        if "room for" in str(err) or "no room" in str(err):
+            return None
+        raise
+
+
 def run_cli(capsys, *argv) -> tuple[int, str, str]:
     """main(argv) in-process: (exit code, stdout, stderr)."""
     code = main([str(a) for a in argv])

@@ -4,9 +4,9 @@ from __future__ import annotations
 import pandas as pd
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from helpers import run_generated
 
 from warehouse_ops.eventlog import EventLog, to_frame
-from warehouse_ops.generate import generate_layout_text
 from warehouse_ops.invariants import (
     check_log,
     no_swaps,
@@ -14,8 +14,7 @@ from warehouse_ops.invariants import (
     slot_bounds,
     stock_conserved,
 )
-from warehouse_ops.scenario import GenerateConfig, scenario_from_dict
-from warehouse_ops.simulation import simulate
+from warehouse_ops.scenario import GenerateConfig
 
 layouts = st.builds(
     GenerateConfig,
@@ -33,26 +32,12 @@ layouts = st.builds(
        routing=st.sampled_from(["astar", "astar-reserve"]),
        fill=st.sampled_from([0.0, 0.5, 0.95]))
 def test_every_run_obeys_the_invariants(cfg, robots, humans, seed, slotting, routing, fill):
-    try:
-        text = generate_layout_text(cfg)
-    except Exception:  # infeasible generator parameters: not this test's subject
+    result = run_generated(cfg, seed=seed, humans={"count": humans}, storage={"initial_fill": fill, "skus": 20},
+                           robots={"count": robots, "patience_s": 1.5},
+                           orders={"outbound": {"rate_per_hour": 300}, "inbound": {"rate_per_hour": 150}},
+                           policies={"slotting": slotting, "routing": routing})
+    if result is None:
         return
-    sc = scenario_from_dict({
-        "name": "prop", "seed": seed, "duration_s": 400,
-        "layout": {"text": text, "slot_capacity": 8},
-        "storage": {"initial_fill": fill, "skus": 20},
-        "robots": {"count": robots, "patience_s": 1.5},
-        "humans": {"count": humans},
-        "orders": {"outbound": {"rate_per_hour": 300}, "inbound": {"rate_per_hour": 150}},
-        "policies": {"slotting": slotting, "routing": routing},
-    })
-    budget = 60 * (robots + humans + 1) * 400  # kernel events: far above any real run, so a hang fails
-    try:
-        result = simulate(sc, max_events=budget)
-    except Exception as err:
-        if "room for" in str(err) or "no room" in str(err):
-            return  # more agents than the floor holds is an input error, tested elsewhere
-        raise
     df = result.events()
     assert check_log(df, result.layout.free) == []
     fill_now = result.world.storage.fill

@@ -1,6 +1,8 @@
 """Checks that an event log obeys the CONTRACT's invariants; each returns a list of violations."""
 from __future__ import annotations
 
+from itertools import groupby
+
 import numpy as np
 import pandas as pd
 
@@ -103,12 +105,17 @@ def stock_conserved(df: pd.DataFrame) -> list[str]:
 
 
 def tasks_end_or_open(df: pd.DataFrame) -> list[str]:
-    """Each robot alternates task_assigned / task_done: every task ends, or is its one open task at the end."""
-    ev = df[df["event"].isin(["task_assigned", "task_done"])][["agent", "event"]]
+    """Each robot alternates task_assigned / task_done: every task ends, or is its one open task at the end.
+
+    A tote trip assigns its lines at one instant and finishes them at one
+    instant: such a run counts as one step, and it ends as many as it began.
+    """
+    ev = df[df["event"].isin(["task_assigned", "task_done"])][["agent", "event", "t"]]
     out = []
     for agent, g in ev.groupby(ev["agent"].astype(str)):
-        seq = g["event"].astype(str).tolist()
-        if any(a == b for a, b in zip(seq, seq[1:])) or (seq and seq[0] != "task_assigned"):
+        steps = [(e, sum(1 for _ in run)) for (e, _), run in groupby(zip(g["event"].astype(str), g["t"]))]
+        if any(a[0] == b[0] for a, b in zip(steps, steps[1:])) or (steps and steps[0][0] != "task_assigned") \
+                or any(a[1] != b[1] for a, b in zip(steps[::2], steps[1::2])):
             out.append(f"{agent}: tasks do not alternate assigned/done")
     return out[:5]
 

@@ -146,8 +146,15 @@ CATALOGUE: dict[str, KPI] = _catalogue(
         LOWER, lambda m: m.slotting["putaway_travel_cells"]),
     KPI("putaway_time_s", "s", "Mean time per put-away from the dock (receive) to the slot (drop, included).",
         LOWER, lambda m: m.slotting["putaway_time_s"]),
-    KPI("pick_travel_cells", "cells", "Mean robot moves per pick task, from its assignment to the hand-over.",
-        LOWER, lambda m: m.slotting["pick_travel_cells"]),
+    KPI("pick_travel_cells", "cells", "Mean robot moves per pick trip (one line, or a tote of lines), from its "
+        "assignment to the hand-over.", LOWER, lambda m: m.slotting["pick_travel_cells"]),
+    KPI("lines_delivered", "lines", "Order lines finished: outbound lines handed over at a station, inbound lines "
+        "put away in a slot.", HIGHER, lambda m: m.lines),
+    KPI("travel_per_line", "cells", "Cells moved by all robots per order line finished (lines_delivered), empty "
+        "runs and put-aways included: what batching saves.", LOWER,
+        lambda m: m.count("move", robots=True) / m.lines if m.lines else math.nan, headline=True, views=("sweep",)),
+    KPI("lines_per_trip", "lines", "Mean outbound lines per pick trip (1 without batching, at most "
+        "robots.tote_capacity).", NONE, lambda m: m.pick_lines / m.trips if m.trips else math.nan),
     KPI("fill_spread", "share", "Standard deviation of the slots' fill shares at the end (0: every slot equally "
         "full).", NONE, lambda m: m.slotting["fill_spread"]),
     KPI("goals_reached", "goals", "Lifelong mode: goals the robots reached (goals per step = this / steps).",

@@ -135,18 +135,32 @@ def robot_legs(df: pd.DataFrame, start: pd.Series, end: pd.Series, warmup_s: flo
                          "moves": (legs["moves_end"] - legs["moves"]).to_numpy().astype(np.int64)})
 
 
+def trip_starts(df: pd.DataFrame) -> pd.Series:
+    """The rows that start a pick trip: a robot's first ``task_assigned`` (kind pick) of the lines it takes at once.
+
+    A tote trip logs one ``task_assigned`` per line, all at one instant; a
+    line-by-line run has one per trip.
+    """
+    kind = df["kind"].astype("string").fillna("")
+    assigned = (df["event"] == "task_assigned").to_numpy(bool) & role_mask(df, ROBOT)
+    rows = df.loc[assigned, ["t", "agent"]]
+    again = rows.groupby(rows["agent"].astype(str))["t"].shift() == rows["t"]
+    first = pd.Series(False, index=df.index)
+    first.loc[rows.index] = ~again.to_numpy(bool)
+    return first & (kind == "pick")
+
+
 def slotting_kpis(df: pd.DataFrame, fill: pd.DataFrame, warmup_s: float = 0.0) -> dict:
     """What slotting decides: the put-away carry (dock to slot), later picking travel, storage balance.
 
     A put-away's carry runs from its ``receive`` at the dock to its ``drop``
-    in the slot; a pick task from its ``task_assigned`` to its ``task_done``
-    (after the hand-over at the station). The balance is the standard
+    in the slot; a pick trip (one line, or a tote of them) from its first
+    ``task_assigned`` to its ``task_done`` (after the hand-over at the station). The balance is the standard
     deviation of the slots' fill shares (fill / capacity) at the end.
     """
     kind = df["kind"].astype("string").fillna("")
     carry = robot_legs(df, df["event"] == "receive", df["event"] == "drop", warmup_s)
-    picks = robot_legs(df, (df["event"] == "task_assigned") & (kind == "pick"),
-                       (df["event"] == "task_done") & (kind == "pick"), warmup_s)
+    picks = robot_legs(df, trip_starts(df), (df["event"] == "task_done") & (kind == "pick"), warmup_s)
     share = fill["fill_end"] / fill["capacity"].where(fill["capacity"] > 0)
 
     def mean(s: pd.Series) -> float:
@@ -208,6 +222,22 @@ class Measured:
     def separations(self) -> pd.Series:
         """The robot-human separation of each near miss in the window."""
         return self.df.loc[(self.df["event"] == "near_miss").to_numpy(bool) & self.after, "value"].astype(float)
+
+    @cached_property
+    def trips(self) -> int:
+        """Pick trips started in the window (:func:`trip_starts`)."""
+        return int((trip_starts(self.df).to_numpy(bool) & self.after).sum())
+
+    @cached_property
+    def pick_lines(self) -> int:
+        """Outbound lines robots took on in the window (``task_assigned`` of kind pick)."""
+        kind = self.df["kind"].astype("string").fillna("")
+        return int((((self.df["event"] == "task_assigned") & (kind == "pick")).to_numpy(bool) & self.after).sum())
+
+    @cached_property
+    def lines(self) -> int:
+        """Order lines robots finished in the window: hand-overs and put-away drops."""
+        return self.count("handover", robots=True) + self.count("drop", robots=True)
 
     @cached_property
     def fill(self) -> pd.DataFrame:
