@@ -16,6 +16,7 @@ BENCHMARKS = (
     ("routing: astar vs plain networkx.astar_path", "astar_speed.py"),
     ("routing: dqn decisions for 100 robots at once vs astar", "dqn_speed.py"),
     ("simulation: medium.yaml", "sim_speed.py"),
+    ("pick sequencing vs brute force; line vs order vs wave batching", "sequencing.py"),
     ("simulation vs pogema: medium map, 100 agents", "pogema_speed.py"),
     ("routing on a tight floor: astar-reserve vs astar, common random numbers", "reserve_vs_astar.py"),
     ("slotting: decision time per slot choice; maxspace-q vs emptiest, common random numbers",

@@ -29,9 +29,18 @@ N_INNER = 20
 
 
 def matrix(start: Cell, stops: Sequence[Cell], end: Cell, distance: Distance) -> list[list[int]]:
-    """Distances between the nodes start, *stops*..., end (in that order)."""
+    """Distances between the nodes start, *stops*..., end (in that order).
+
+    Grid distances are symmetric, so each pair is asked once, towards the
+    later node: the start (the robot's cell, anywhere) is never a goal whose
+    distance map would have to be computed.
+    """
     nodes = [start, *stops, end]
-    return [[0 if a == b else distance(a, b) for b in nodes] for a in nodes]
+    dist = [[0] * len(nodes) for _ in nodes]
+    for j, b in enumerate(nodes):
+        for i in range(j):
+            dist[i][j] = dist[j][i] = distance(nodes[i], b)
+    return dist
 
 
 def path_length(order: Sequence[int], dist: list[list[int]]) -> int:
