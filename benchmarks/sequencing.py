@@ -10,7 +10,9 @@ Figures:
   batching (one seed, tote of 4, waves every 120 s): orders/h, travel per
   line and lines per trip;
 * the simulator's robot moves per wall second on ``medium.yaml`` with
-  ``order`` batching beside ``line`` (kernel run alone, as ``sim_speed.py``).
+  ``order`` batching over ``line`` (kernel run alone, as ``sim_speed.py``),
+  the median of 3 alternating rounds of 1 simulated hour; also per CPU
+  second of the whole ``simulate()``, which the machine's other load skews less.
 
 ``--quick``: 50 trips, small.yaml for 15 simulated minutes, no speed figure.
 """
@@ -72,7 +74,7 @@ def gaps(n: int, most: int = 8) -> dict:
 
 
 def batching(scenario: str, duration_s: float) -> dict:
-    """orders/h, travel per line, lines per trip and kernel moves per wall second of each batching mode."""
+    """orders/h, travel per line and lines per trip of each batching mode."""
     from warehouse_ops.scenario import load_scenario
     from warehouse_ops.simulation import simulate
     out = {}
@@ -81,7 +83,29 @@ def batching(scenario: str, duration_s: float) -> dict:
         result = simulate(sc, progress=False)
         k = result.kpis
         out[mode] = {"throughput": k["throughput_per_hour"], "travel_per_line": k["travel_per_line"],
-                     "lines_per_trip": k["lines_per_trip"], "moves_per_s": k["travel_cells"] / result.run_s}
+                     "lines_per_trip": k["lines_per_trip"]}
+    return out
+
+
+def speed_ratios(rounds: int, duration_s: float) -> dict[str, list[float]]:
+    """``order`` over ``line`` batching on medium.yaml, per alternating round: robot moves per wall second of the
+    kernel run (``wall``), and per CPU second of this process over the whole ``simulate()`` (``cpu``: what a
+    shared machine's other load does not skew)."""
+    from warehouse_ops.scenario import load_scenario
+    from warehouse_ops.simulation import simulate
+    out: dict[str, list[float]] = {"wall": [], "cpu": []}
+    for _ in range(rounds):
+        rate: dict[str, dict[str, float]] = {"wall": {}, "cpu": {}}
+        for mode in ("line", "order"):
+            sc = load_scenario(SCENARIOS / "medium.yaml", [f"duration_s={duration_s}", f"orders.batching={mode}",
+                                                           *MODES[mode]])
+            cpu = time.process_time()
+            result = simulate(sc, progress=False)
+            cpu = time.process_time() - cpu
+            rate["wall"][mode] = result.kpis["travel_cells"] / result.run_s
+            rate["cpu"][mode] = result.kpis["travel_cells"] / cpu
+        for key, r in rate.items():
+            out[key].append(r["order"] / r["line"])
     return out
 
 
@@ -105,13 +129,14 @@ def main(argv: list[str] | None = None) -> dict:
         for mode, r in res.items():
             print_figure(f"batching {mode}, {scenario} {duration / 3600:g} h", r["throughput"], "orders/h",
                          f"travel per line {r['travel_per_line']:.1f} cells, {r['lines_per_trip']:.2f} lines per "
-                         f"trip; kernel {r['moves_per_s']:,.0f} robot moves/s")
+                         f"trip")
     if not args.quick:
-        med = out["medium.yaml"]
-        print_figure("simulation speed, medium.yaml, order vs line batching",
-                     med["order"]["moves_per_s"] / med["line"]["moves_per_s"], "x",
-                     f"{med['order']['moves_per_s']:,.0f} vs {med['line']['moves_per_s']:,.0f} robot moves/s, "
-                     f"kernel run")
+        ratios = speed_ratios(3, 3600.0)
+        for key, what in (("wall", "per wall second of the kernel run"), ("cpu", "per CPU second of simulate()")):
+            print_figure(f"simulation speed, medium.yaml, order vs line batching, {key}",
+                         float(np.median(ratios[key])), "x", f"robot moves {what}, median of 3 alternating rounds "
+                         f"of 1 simulated h: {', '.join(f'{r:.2f}' for r in ratios[key])}")
+        out["speed_ratio"] = ratios
     if g["mean"] > TARGET_GAP:
         print(f"pick sequencing misses its target: {g['mean']:.2%} > {TARGET_GAP:.0%}", flush=True)
         sys.exit(1)

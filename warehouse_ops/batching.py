@@ -30,6 +30,9 @@ def seed_groups(tasks: list[Task], capacity: int, access: Callable[[Task], tuple
     for task in tasks:
         by_station.setdefault(task.station.id, []).append(task)
     for lines in by_station.values():
+        if len(lines) <= capacity:  # one tote takes them all
+            groups.append(lines)
+            continue
         xs = np.array([access(t)[0] for t in lines])
         ys = np.array([access(t)[1] for t in lines])
         left = np.ones(len(lines), dtype=bool)

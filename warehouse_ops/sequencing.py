@@ -5,12 +5,13 @@ picks to the station, over the layout's true (BFS) distances. The order comes
 from networkx's simulated-annealing TSP (``simulated_annealing_tsp``, started
 from its greedy tour) on the complete graph of those cells, where the edge
 from the start to the station weighs minus the sum of all distances: every
-tour worth having uses that edge, and a tour without it is the best open path
-start..station. The annealing runs short (``MAX_ITERATIONS``, ``N_INNER``)
-with a fixed seed: the same trip always gets the same order.
+tour worth having uses that edge, and the tour less that edge is the open
+path start..station. The annealing runs short (``MAX_ITERATIONS``,
+``N_INNER``) with a fixed seed: the same trip always gets the same order. A
+trip of two picks just compares its two orders.
 ``benchmarks/sequencing.py`` measures it against the optimum by brute force
 (on 200 random trips of up to 8 picks on medium.yaml: about 3% longer on
-average, about 1.5 ms a trip; networkx's defaults give about 2% at 25 ms).
+average, about 1 ms a trip; networkx's defaults give about 2% at 25 ms).
 """
 from __future__ import annotations
 
@@ -56,10 +57,13 @@ def brute_force(dist: list[list[int]]) -> list[int]:
 
 
 def anneal(dist: list[list[int]]) -> list[int]:
-    """The order of the stops from networkx's simulated-annealing TSP, the start-end edge forced into the tour."""
+    """The order of the stops from networkx's simulated-annealing TSP, the start-end edge forced into the tour.
+
+    Up to two stops there is nothing to search: both orders are compared.
+    """
     n = len(dist) - 2
-    if n <= 1:
-        return list(range(n))
+    if n <= 2:
+        return brute_force(dist)
     import networkx as nx
     from networkx.algorithms.approximation import simulated_annealing_tsp
     end = n + 1

@@ -101,7 +101,7 @@ class Robot:
         w.log.add(w.env.now, "pick", self.name, *slot.access, order=task.order, slot=slot.id,
                   qty=task.qty, sku=task.sku)
 
-    def visit_station(self, task: Task | Trip, mean_s: float):
+    def visit_station(self, task: Trip, mean_s: float):
         """Process: queue for a cell of the task's station, drive there, be served."""
         w = self.world
         store = w.station_cells[task.station.id]
