@@ -43,11 +43,12 @@ def on_board(df: pd.DataFrame) -> pd.Series:
 
 def picked_once(df: pd.DataFrame) -> list[str]:
     """Every assigned pick line is picked at most once, by its robot, and handed over only after that pick."""
-    key = ["agent", "order", "sku"]
-    cols = lambda e: df[df["event"] == e][key].astype(str).value_counts()  # noqa: E731
-    assigned = df[(df["event"] == "task_assigned") & (df["kind"] == "pick")][key].astype(str).value_counts()
-    picks, handovers = cols("pick"), cols("handover")
-    problems = [f"{k}: picked {picks.get(k, 0)} times for {n} lines" for k, n in assigned.items() if picks.get(k, 0) > n]
+    def counts(rows: pd.DataFrame) -> pd.Series:
+        return rows[["agent", "order", "sku"]].astype(str).value_counts()
+    assigned = counts(df[(df["event"] == "task_assigned") & (df["kind"] == "pick")])
+    picks, handovers = counts(df[df["event"] == "pick"]), counts(df[df["event"] == "handover"])
+    problems = [f"{k}: picked {picks.get(k, 0)} times for {n} lines" for k, n in assigned.items()
+                if picks.get(k, 0) > n]
     problems += [f"{k}: handed over unpicked" for k, n in handovers.items() if n > picks.get(k, 0)]
     problems += [f"{k}: picked unassigned" for k in picks.index if k not in assigned.index]
     done = set(df.loc[df["event"] == "order_completed", "order"].astype(str))

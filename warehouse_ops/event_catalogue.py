@@ -115,13 +115,15 @@ EVENTS: dict[str, Event] = _catalogue(
     Event("putaway_rejected", "A delivery line found no slot with room: its `qty` units of `sku` are turned "
           "away.", ("order", "sku", "qty")),
     Event("task_assigned", "A robot takes a task (`kind` pick or putaway) for `order`: `qty` units of `sku` "
-          "at `slot`. A tote trip logs one per line, at one instant, in the order it will pick them.", AGENT + ("order", "slot", "qty", "sku", "kind")),
+          "at `slot`. A tote trip logs one per line, at one instant, in the order it will pick them.",
+          AGENT + ("order", "slot", "qty", "sku", "kind")),
     Event("pick", "A robot takes `qty` units of `sku` from `slot`.", AGENT + ("order", "slot", "qty", "sku")),
     Event("handover", "A robot hands a line's units over at an outbound station (a tote: one per line, at one "
           "instant).", AGENT + ("order", "qty", "sku")),
     Event("receive", "A robot is loaded with a delivery's units at an inbound dock.", AGENT + ("order", "qty", "sku")),
     Event("drop", "A robot puts `qty` units of `sku` into `slot`.", AGENT + ("order", "slot", "qty", "sku")),
-    Event("task_done", "A robot finishes its task (a tote trip: one per line, at one instant).", AGENT + ("order", "kind")),
+    Event("task_done", "A robot finishes its task (a tote trip: one per line, at one instant).",
+          AGENT + ("order", "kind")),
     Event("goal_reached", "Lifelong mode: a robot reaches its goal cell.", AGENT),
     Event("end", "The end of simulated time."),
 )
