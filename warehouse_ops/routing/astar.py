@@ -17,6 +17,11 @@ most (1 + eps) times the optimum C* (weighted A*); eps < 1 / (2 * cells)
 makes eps * C* < 1, and costs are whole steps, so the path is still a
 shortest one. On medium.yaml's map that cut replans with a blocked cell from
 2.6 to 0.36 ms, same lengths.
+
+When turning or acceleration costs time (``robots.turn_s`` > 0 or
+``robots.accel``), robots plan with :mod:`.turning` instead: A* over
+(cell, heading) states from the robot's heading, least travel time rather
+than fewest cells.
 """
 from __future__ import annotations
 
@@ -24,7 +29,9 @@ import networkx as nx
 
 from ..distances import DistanceMaps
 from ..layout import Cell, Layout
+from ..motion import Motion
 from .paths import PathRouter
+from .turning import TurnCosts, plan_turning
 
 
 def grid_graph(layout: Layout) -> nx.Graph:
@@ -48,7 +55,7 @@ class AStarRouter(PathRouter):
     None.
 
     ## Events
-    ``move``; ``wait`` and ``blocked`` at a taken cell; ``replan`` (around
+    ``move``; ``turn`` (with ``robots.turn_s``); ``wait`` and ``blocked`` at a taken cell; ``replan`` (around
     it), ``deadlock`` (a wait-for cycle, backed off by a step aside).
 
     ## KPIs
@@ -58,6 +65,18 @@ class AStarRouter(PathRouter):
     def __init__(self, layout: Layout, distances: DistanceMaps, policy_dir: str | None = None, settings=None):
         super().__init__(layout, distances, policy_dir, settings)
         self._graph: nx.Graph | None = None
+        self.costs: TurnCosts | None = None
+
+    def attach(self, world) -> None:
+        """Plan over (cell, heading) states when the scenario's motion makes turns cost time."""
+        motion = Motion.of(world.config.robots)
+        self.costs = None if motion.plain else TurnCosts.of(motion)
+
+    def planner(self, robot):
+        """:meth:`plan` from *robot*'s heading at the time of asking, when turns cost time."""
+        if self.costs is None:
+            return self.plan
+        return lambda start, goal, avoid=frozenset(): self.plan(start, goal, avoid, heading=robot.heading)
 
     @property
     def graph(self) -> nx.Graph:
@@ -65,8 +84,13 @@ class AStarRouter(PathRouter):
             self._graph = grid_graph(self.layout)
         return self._graph
 
-    def plan(self, start: Cell, goal: Cell, avoid: frozenset[Cell] = frozenset()) -> list[Cell] | None:
-        """A shortest path from *start* to *goal* not entering *avoid*."""
+    def plan(self, start: Cell, goal: Cell, avoid: frozenset[Cell] = frozenset(),
+             heading: int | None = None) -> list[Cell] | None:
+        """A shortest path from *start* to *goal* not entering *avoid* (quickest from *heading* when turns cost time)."""
+        if self.costs is not None:
+            if goal in avoid:
+                return None
+            return plan_turning(self.layout.free, self.distances.to(goal), start, goal, heading, self.costs, avoid)
         if not avoid:
             return self.distances.path(start, goal)
         dmap = self.distances.to(goal)

@@ -128,6 +128,10 @@ def refused(robot, goal: Cell, plan, until, path, i: int):
 class PathRouter(Router):
     """Base of whole-path planners: subclasses implement :meth:`plan`; robots drive its paths (:func:`drive`)."""
 
+    def planner(self, robot):
+        """The ``plan(start, goal, avoid)`` that *robot* drives by (default :meth:`plan`; a router may bind the robot)."""
+        return self.plan
+
     def travel(self, robot, goal: Cell, until=None):
         """The driving process itself (not a generator around it: each move resumes one generator fewer)."""
-        return drive(robot, goal, self.plan, until)
+        return drive(robot, goal, self.planner(robot), until)

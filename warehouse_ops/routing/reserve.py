@@ -8,6 +8,9 @@ avoiding what other robots have reserved:
 * a vertex: another robot is in the cell at that tick;
 * an edge: another robot crosses the same edge the other way in the same
   tick (no swaps);
+* a turn: with ``robots.turn_s`` a robot about to move in a new direction
+  holds its cell for the turn's ticks (``turn_s`` per 90 degrees, rounded
+  up to whole ticks), then moves: the search's states carry the heading;
 * a rest: the goal where another robot's plan ends belongs to it from its
   arrival on, until it plans again (robots doing service, parked robots).
 
@@ -36,8 +39,10 @@ from pydantic import Field
 
 from ..distances import DistanceMaps
 from ..layout import Cell, Layout
+from ..motion import HEADINGS
 from ..strict import Limited, Strict
 from .timed import TimedRouter
+from .turning import FREE, quarters, turns_left
 
 WAIT_AND_MOVES = ((0, 0), (0, -1), (0, 1), (-1, 0), (1, 0))
 
@@ -60,7 +65,7 @@ class ReservationRouter(TimedRouter):
     ``policies.reserve``: ``window``, ``predict``, ``max_nodes`` (:class:`ReserveSettings`).
 
     ## Events
-    ``move``; ``wait`` and ``replan`` when a robot is pushed off its plan (a
+    ``move``; ``turn`` (at the planned ticks, with ``robots.turn_s``); ``wait`` and ``replan`` when a robot is pushed off its plan (a
     human in the way); those of ``astar`` while it drives on like ``astar``.
 
     ## KPIs
@@ -137,26 +142,32 @@ class ReservationRouter(TimedRouter):
         return not uses or all(u < t for a, u in uses.items() if a != agent)
 
     def _search(self, start, goal, dmap, agent, t0, avoid) -> list[Cell]:
-        """Best plan within the window: to the goal if possible, else nearest it at the window's end."""
+        """Best plan within the window: to the goal if possible, else nearest it at the window's end.
+
+        A state is (cell, tick, heading); with turn ticks a move in a new
+        direction is one step that first holds the cell for the turn's ticks.
+        """
         w, h = self.layout.width, self.layout.height
         free = self.layout.free
         horizon = t0 + self.window
         start_d = int(dmap[start[1], start[0]])
-        best_end = (start, t0)
-        parent = {(start, t0): None}
-        heap = [(start_d, 0, start, t0)]
+        turning = self.turn_ticks is not None
+        first = (start, t0, self.heading_of(agent) if turning else FREE)
+        best_end = first
+        parent = {first: None}
+        heap = [(start_d + self._turn_bound(first, goal), 0, start, t0, first[2])]
         nodes = 0
         while heap and nodes < self.max_nodes:
-            f, neg_g, cell, t = heapq.heappop(heap)
+            f, neg_g, cell, t, hd = heapq.heappop(heap)
             nodes += 1
             d = int(dmap[cell[1], cell[0]])
             if cell == goal and self._restable(agent, cell, t):
-                return self._unwind(parent, (cell, t))
+                return self._unwind(parent, (cell, t, hd))
             if t == horizon:
                 # f = window + d here and f never falls along a path (consistent heuristic):
                 # the first restable state popped at the horizon is the one nearest the goal
                 if d < start_d and self._restable(agent, cell, t):
-                    best_end = (cell, t)
+                    best_end = (cell, t, hd)
                     break
                 continue
             for dx, dy in WAIT_AND_MOVES:
@@ -165,26 +176,57 @@ class ReservationRouter(TimedRouter):
                     continue
                 if nxt in avoid and nxt != goal:
                     continue
-                state = (nxt, t + 1)
-                if state in parent or not self._free(agent, nxt, t + 1, t0):
+                arrive, heading = t + 1, hd
+                if turning and nxt != cell:
+                    arrive, heading = self._turn_then_move(agent, cell, t, hd, (dx, dy), t0)
+                    if arrive > horizon:
+                        continue
+                state = (nxt, arrive, heading)
+                if state in parent or not self._free(agent, nxt, arrive, t0):
                     continue
                 if nxt != cell:
-                    other = self.edge.get((nxt, cell, t))
+                    other = self.edge.get((nxt, cell, arrive - 1))
                     if other is not None and other != agent:
                         continue
-                parent[state] = (cell, t)
-                g = t + 1 - t0
-                heapq.heappush(heap, (g + int(dmap[nxt[1], nxt[0]]), -g, nxt, t + 1))
-        if best_end == (start, t0):
+                parent[state] = (cell, t, hd)
+                g = arrive - t0
+                heapq.heappush(heap, (g + int(dmap[nxt[1], nxt[0]]) + self._turn_bound(state, goal), -g, nxt, arrive,
+                                      heading))
+        if best_end == first:
             return [start]  # nothing better: stay, which our own rest keeps free
         return self._unwind(parent, best_end)
 
+    def _turn_then_move(self, agent, cell, t, hd, step, t0) -> tuple[int, int]:
+        """(tick of arrival, heading) of a move from *cell* at tick *t* in direction *step*, turning first if need be.
+
+        The turn holds *cell* for its ticks (the arrival is past the horizon when it cannot).
+        """
+        heading = HEADINGS[step] // 90
+        q = quarters(hd, heading)
+        if not q:
+            return t + 1, heading
+        k = self.turn_ticks[q - 1]
+        if all(self._free(agent, cell, t + j, t0) for j in range(1, k + 1)):
+            return t + k + 1, heading
+        return t0 + self.window + 1, heading
+
+    def _turn_bound(self, state, goal) -> float:
+        """Ticks of the turns still to make at least (0 when turns are free)."""
+        if self.turn_ticks is None:
+            return 0
+        (x, y), _, hd = state
+        return turns_left(hd, goal[0] - x, goal[1] - y) * self.turn_ticks[1] / 2
+
     @staticmethod
     def _unwind(parent: dict, state) -> list[Cell]:
+        """The cells of the states up to *state*, one per tick (a turn's ticks repeat its cell)."""
         out = []
         while state is not None:
+            before = parent[state]
             out.append(state[0])
-            state = parent[state]
+            if before is not None:
+                out.extend([before[0]] * (state[1] - before[1] - 1))
+            state = before
         return out[::-1]
 
     def _reserve(self, agent: str, cells: list[Cell], t0: int, rest: bool) -> None:

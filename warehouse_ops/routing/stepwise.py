@@ -57,6 +57,7 @@ class StepwiseRouter(Router):
     def attach(self, world) -> None:
         """See the simulator's clock and who holds which cell (humans by name); no acceleration yet."""
         refuse_accel(world)
+        self.fallback.attach(world)
         self._env = world.env
         self.holder = world.traffic.holder
         self.humans = world.traffic.humans
@@ -143,4 +144,4 @@ class StepwiseRouter(Router):
         if robot.cell != goal and (until is None or not until.triggered):
             x, y = robot.cell
             w.log.add(env.now, "policy_fallback", name, x, y)
-            yield from drive(robot, goal, self.fallback.plan, until)
+            yield from drive(robot, goal, self.fallback.planner(robot), until)

@@ -8,15 +8,23 @@ late). A robot whose plans keep it standing for its patience (robots
 resting in its way, as in a head-on meeting in a one-wide aisle) drops its
 reservations and drives the rest of the way like ``astar`` (wait,
 re-plan, break wait-for cycles), then rests at the goal again.
+
+With ``robots.turn_s`` a plan holds the robot's cell for a turn's ticks
+(:attr:`TimedRouter.turn_ticks`) right before a move in a new direction; the
+robot starts turning at the first of those ticks, so its ``turn`` events and
+moves come at the planned ticks.
 """
 from __future__ import annotations
 
+import math
+
 from ..distances import DistanceMaps
 from ..layout import Cell, Layout
-from ..motion import Motion, face, refuse_accel
+from ..motion import HEADINGS, Motion, face, refuse_accel
 from .astar import AStarRouter
 from .base import Router
 from .paths import drive
+from .turning import FREE, quarter_of, quarters
 
 
 class TimedRouter(Router):
@@ -27,15 +35,28 @@ class TimedRouter(Router):
         super().__init__(layout, distances, policy_dir, settings)
         self.fallback = AStarRouter(layout, distances)
         self.holder: dict[Cell, str] = {}
+        self.robots: dict = {}
+        self.turn_ticks: tuple[int, int] | None = None
+        """Ticks of a quarter turn and of a U-turn (None: turns are free)."""
 
     def attach(self, world) -> None:
-        """See which agent holds which cell right now (the simulator's traffic map); no acceleration yet."""
+        """See which agent holds which cell right now (the simulator's traffic map) and the turn ticks; no acceleration yet."""
         self.holder = world.traffic.holder
         refuse_accel(world)
+        self.fallback.attach(world)
+        turn_s, step_s = world.config.robots.turn_s, world.clock.step_s
+        if turn_s > 0:
+            self.turn_ticks = tuple(math.ceil(q * turn_s / step_s - 1e-9) for q in (1, 2))
 
     def placed(self, robot) -> None:
         """A robot rests at its start cell from tick 0 on."""
+        self.robots[robot.name] = robot
         self.hold(robot.name, robot.cell, 0)
+
+    def heading_of(self, agent: str) -> int:
+        """*agent*'s heading in quarters (0 north .. 3 west), :data:`~.turning.FREE` for an agent not placed."""
+        robot = self.robots.get(agent)
+        return FREE if robot is None else quarter_of(robot.heading)
 
     def plan(self, start: Cell, goal: Cell, avoid: frozenset[Cell] = frozenset(), *,
              agent: str = "?", tick: int = 0) -> list[Cell] | None:
@@ -72,7 +93,7 @@ class TimedRouter(Router):
             plan = self.plan(robot.cell, goal, agent=name, tick=tick)
             if plan is None or stays >= stuck_after:
                 self.release(name)
-                yield from drive(robot, goal, self.fallback.plan, until)
+                yield from drive(robot, goal, self.fallback.planner(robot), until)
                 self.hold(name, robot.cell, clock.tick())
                 return
             if len(plan) == 1:
@@ -82,11 +103,15 @@ class TimedRouter(Router):
             stays = 0
             if plan[-1] != goal:
                 plan = self.followed(plan)  # rolling horizon: plan again part way
+            skip = 0
             for k, nxt in enumerate(plan[1:], 1):
+                if skip:  # the ticks of a turn already made
+                    skip -= 1
+                    continue
                 if until is not None and until.triggered:
                     break
                 if nxt != robot.cell:
-                    if motion.turn_s:  # turns are not in the plan yet: a turn makes the robot late
+                    if motion.turn_s:  # a turn the plan did not reserve makes the robot late
                         yield from face(robot, nxt, motion)
                     moved = yield from traffic.enter(name, nxt, step_s / 2, until)
                     if not moved:
@@ -94,7 +119,31 @@ class TimedRouter(Router):
                         w.log.add(env.now, "replan", name, x, y, other=traffic.holder.get(nxt))
                         break
                     robot.left_cell()
+                elif self.turn_ticks is not None:
+                    ticks = self._turn_due(robot, plan, k)
+                    if ticks:
+                        start = env.now
+                        yield from face(robot, plan[k + ticks], motion)
+                        yield env.timeout(ticks * step_s - (env.now - start))
+                        skip = ticks - 1
+                        continue
                 late = env.now - (tick + k - 1) * step_s > 1e-9
                 yield env.timeout(step_s)
                 if late:
                     break  # off the reserved schedule: plan again from here
+
+    def _turn_due(self, robot, plan: list[Cell], k: int) -> int:
+        """Ticks of the turn *robot* starts at ``plan[k]`` (a repeat of its cell), 0 if none is due yet.
+
+        A turn is due when the plan holds the cell for exactly its ticks before
+        a move in a new direction.
+        """
+        cell = robot.cell
+        m = k
+        while m < len(plan) and plan[m] == cell:
+            m += 1
+        if m == len(plan):
+            return 0
+        (x, y), (nx_, ny) = cell, plan[m]
+        q = quarters(quarter_of(robot.heading), HEADINGS[(nx_ - x, ny - y)] // 90)
+        return m - k if q and m - k == self.turn_ticks[q - 1] else 0
