@@ -38,6 +38,16 @@ def test_protective_distance_from_the_formula_unless_given(safety, speed, expect
     assert sc.safety.stop is False and sc.safety.recheck_s == 0.5
 
 
+@pytest.mark.parametrize("safety,robots,expected", [
+    ({"response_s": 0.5}, {"speed": 1.5, "accel": 0.5}, 3),                       # 0.75 + 2.25 = 3: brakes at accel
+    ({"response_s": 0.5, "margin_cells": 0.2}, {"speed": 1.0, "accel": 1.0}, 2),   # 0.5 + 0.5 + 0.2 -> 2
+    ({"response_s": 0.5, "brake_decel": 1.0}, {"speed": 1.5, "accel": 0.5}, 2),   # 0.75 + 1.125 -> 2: brake_decel wins
+    ({}, {"accel": 0.1}, 1),                                                        # no formula: default 1
+])
+def test_without_brake_decel_the_formula_brakes_at_robots_accel(safety, robots, expected):
+    assert inline_scenario(TINY_LAYOUT, robots=robots, safety=safety).safety.protective_distance == expected
+
+
 @pytest.mark.parametrize("safety", [{"response_s": 1.0}, {"brake_decel": 1.0}, {"margin_cells": 1.0}])
 def test_the_formula_needs_response_and_braking(safety):
     with pytest.raises(Exception, match="key safety: the protective-distance formula needs both"):

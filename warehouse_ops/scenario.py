@@ -89,8 +89,12 @@ class Scenario(Strict):
 
     @model_validator(mode="after")
     def _protective_distance(self):
-        """Without an explicit protective_distance, the formula (when given) sets it."""
-        r = self.safety.formula_distance(self.robots.speed)
+        """Without an explicit protective_distance, the formula (when given) sets it; robots.accel brakes if brake_decel is left out."""
+        safety = self.safety
+        gap = safety.formula_gap(brakes=self.robots.accel is not None)
+        if gap:
+            raise KeyedError(("safety",), gap)
+        r = safety.formula_distance(self.robots.speed, self.robots.accel)
         if r is not None and "protective_distance" not in self.safety.model_fields_set:
             self.safety.protective_distance = r
         return self

@@ -258,14 +258,16 @@ class SafetyConfig(Strict):
 
     The protective distance approximates a robot's stopping envelope,
     r = v * response_s + v**2 / (2 * brake_decel) + margin_cells (cells, v =
-    robots.speed in cells/s), rounded up to whole cells.
+    robots.speed in cells/s), rounded up to whole cells; without
+    ``brake_decel`` the robots brake at ``robots.accel`` when that is given.
     """
     protective_distance: Annotated[int, Limited("protective_distance")] = Field(
         1, ge=0, description="cells (Chebyshev) around a robot; a human inside is a near miss. It approximates "
         "r = v*response_s + v^2/(2*brake_decel) + margin_cells (v = robots.speed), rounded up: given explicitly it "
-        "wins, else it is computed from response_s and brake_decel when they are given, else 1")
+        "wins, else it is computed from response_s and brake_decel (or robots.accel) when they are given, else 1")
     response_s: float | None = Field(None, ge=0, description="robot reaction time t_response, s (for the formula)")
-    brake_decel: float | None = Field(None, gt=0, description="robot braking deceleration a_brake, cells/s^2 (for the formula)")
+    brake_decel: float | None = Field(None, gt=0, description="robot braking deceleration a_brake, cells/s^2 (for the "
+                                      "formula; robots.accel when left out and given)")
     margin_cells: float | None = Field(None, ge=0, description="extra margin, cells (for the formula; 0 if left out)")
     stop: bool = Field(False, description="safety stops: a robot does not enter a cell within the protective "
                        "distance of a human; it waits (rechecking) for at most its patience, then moves as usual")
@@ -274,16 +276,27 @@ class SafetyConfig(Strict):
 
     @model_validator(mode="after")
     def _formula(self):
-        given = [k for k in ("response_s", "brake_decel", "margin_cells") if getattr(self, k) is not None]
-        if given and (self.response_s is None or self.brake_decel is None):
-            raise ValueError(f"the protective-distance formula needs both response_s and brake_decel (got {', '.join(given)})")
+        """The formula's keys come with response_s (and brake_decel or robots.accel: checked with the robots)."""
+        gap = self.formula_gap(brakes=True)
+        if gap:
+            raise ValueError(gap)
         return self
 
-    def formula_distance(self, speed: float) -> int | None:
-        """Cells of r = v*t_response + v^2/(2*a_brake) + margin, rounded up; None without the formula's fields."""
-        if self.response_s is None or self.brake_decel is None:
+    def formula_gap(self, brakes: bool) -> str | None:
+        """What the formula's keys lack: response_s, and brake_decel unless *brakes* (robots.accel is given); None if nothing."""
+        given = [k for k in ("response_s", "brake_decel", "margin_cells") if getattr(self, k) is not None]
+        if given and (self.response_s is None or (self.brake_decel is None and not brakes)):
+            return (f"the protective-distance formula needs both response_s and brake_decel, or robots.accel for "
+                    f"the braking (got {', '.join(given)})")
+        return None
+
+    def formula_distance(self, speed: float, accel: float | None = None) -> int | None:
+        """Cells of r = v*t_response + v^2/(2*a_brake) + margin, rounded up (a_brake: brake_decel, else *accel*);
+        None without the formula's fields."""
+        decel = self.brake_decel if self.brake_decel is not None else accel
+        if self.response_s is None or decel is None:
             return None
-        r = speed * self.response_s + speed ** 2 / (2 * self.brake_decel) + (self.margin_cells or 0.0)
+        r = speed * self.response_s + speed ** 2 / (2 * decel) + (self.margin_cells or 0.0)
         problem = limits.breach("protective_distance", r)
         if problem:  # inf included
             raise KeyedError(("safety", "response_s"), f"the formula gives a protective distance of {problem}")
