@@ -52,7 +52,8 @@ class ReserveSettings(Strict):
     window: Annotated[int, Limited("plan_window")] = Field(32, ge=1, description="planning window in robot steps (ticks)")
     predict: Annotated[int, Limited("plan_window")] = Field(
         32, ge=0, description="ticks a human's current cell counts as taken (predicted occupancy)")
-    max_nodes: Annotated[int, Limited("plan_nodes")] = Field(2000, ge=1, description="search states expanded per plan at most")
+    max_nodes: Annotated[int, Limited("plan_nodes")] = Field(2000, ge=1, description="(cell, tick) search states expanded per plan at most "
+        "(with robots.turn_s, 4 times as many: a state has one of 4 headings)")
 
 
 class ReservationRouter(TimedRouter):
@@ -156,8 +157,8 @@ class ReservationRouter(TimedRouter):
         best_end = first
         parent = {first: None}
         heap = [(start_d + self._turn_bound(first, goal), 0, start, t0, first[2])]
-        nodes = 0
-        while heap and nodes < self.max_nodes:
+        nodes, budget = 0, self.max_nodes * (4 if turning else 1)
+        while heap and nodes < budget:
             f, neg_g, cell, t, hd = heapq.heappop(heap)
             nodes += 1
             d = int(dmap[cell[1], cell[0]])
