@@ -7,7 +7,12 @@ walking the scenario's walking model (``humans.model``), and adds one learner
 robot that holds cells in the same :class:`~warehouse_ops.traffic.Traffic`.
 Each ``step`` is one tick of the learner (``1 / robots.speed`` seconds): its
 move is applied as the simulator's safety layer would (a taken cell is
-refused), then the world runs to the next tick.
+refused), then the world runs to the next tick. With ``robots.turn_s`` the
+learner turns on the spot first, as the simulator's robots do: a move in a new
+direction waits ``turn_s`` per 90 degrees, then the world runs to the next
+tick after the move, so that step lasts (and is charged) more ticks. The
+observation has no heading: the policy is heading-blind (docs/simulation.md
+measures what that costs).
 
 An episode is one trip: the learner starts where the previous trip ended (a
 fresh world, from ``reset(seed=...)``, puts it on a random free cell) and gets
@@ -16,6 +21,7 @@ are never drawn, so a policy can be tested on trips it never made.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -27,8 +33,10 @@ from warehouse_ops.distances import DistanceMaps, components
 from warehouse_ops.errors import InputError
 from warehouse_ops.eventlog import EventLog
 from warehouse_ops.layout import Cell, Layout
+from warehouse_ops.motion import HEADINGS, START_HEADING
 from warehouse_ops.routing.egocentric import ACTIONS, MOVES, EgocentricView, ViewSpec
 from warehouse_ops.routing.stepwise import Ask, StepwiseRouter
+from warehouse_ops.routing.turning import quarter_of, quarters
 from warehouse_ops.scenario import Scenario, scenario_from_dict
 from warehouse_ops.world import World
 
@@ -142,6 +150,8 @@ class GoalNavEnv(gym.Env):
         if len(self.cells) < 2:
             raise InputError(f"{layout.source}: goal-conditioned navigation needs at least two connected free cells")
         self.step_s = 1.0 / scenario.robots.speed
+        self.turn_s = scenario.robots.turn_s
+        self.heading = quarter_of(START_HEADING)
         self.observation_space = spaces.Box(-1.0, 1.0, shape=(spec.size,), dtype=np.float32)
         self.action_space = spaces.Discrete(len(ACTIONS))
         self.world: World | None = None
@@ -168,6 +178,7 @@ class GoalNavEnv(gym.Env):
             raise ValueError(f"start {start} must be a free cell of the main region that no agent holds")
         world.traffic.place(LEARNER, start)
         self.world = world
+        self.heading = quarter_of(START_HEADING)
 
     def draw_goal(self, start: Cell) -> Cell:
         """A random goal in the main region, not *start*, the pair not held out."""
@@ -216,24 +227,34 @@ class GoalNavEnv(gym.Env):
         cell = self.cell
         before = int(dmap[cell[1], cell[0]])
         event = "wait"
+        start = w.env.now
         if int(action) != WAIT:
             dx, dy = MOVES[int(action)]
             nxt = (cell[0] + dx, cell[1] + dy)
             if not self.layout.is_free(nxt):
                 event = "wall"
             else:
+                self._turn(HEADINGS[(dx, dy)] // 90)
                 event = "move" if w.traffic.step(LEARNER, nxt) else "blocked"
-        w.env.run(until=w.env.now + self.step_s)
+        ticks = math.ceil((w.env.now - start + self.step_s) / self.step_s - 1e-9)  # the turn, then the move's tick
+        w.env.run(until=start + ticks * self.step_s)
         self.steps += 1
         x, y = self.cell
         near = w.traffic.nearest_human((x, y)) is not None
-        reward = rw.progress * (before - int(dmap[y, x])) - rw.step - rw.wall * (event == "wall") \
+        reward = rw.progress * (before - int(dmap[y, x])) - rw.step * ticks - rw.wall * (event == "wall") \
             - rw.blocked * (event == "blocked") - rw.human * near
         terminated = (x, y) == self.goal
         reward += rw.goal * terminated
         truncated = not terminated and self.steps >= self.budget
         info = self._info() | {"event": event, "near_human": near}
         return self.observation(), float(reward), terminated, truncated, info
+
+    def _turn(self, heading: int) -> None:
+        """Turn the learner on the spot to *heading* (0..3), the world running ``turn_s`` per 90 degrees."""
+        q = quarters(self.heading, heading)
+        self.heading = heading
+        if q and self.turn_s:
+            self.world.env.run(until=self.world.env.now + q * self.turn_s)
 
     def render(self):
         """``ansi``: ``#`` blocked, ``.`` free, ``r`` robot, ``h`` human, ``G`` goal, ``A`` learner;

@@ -143,6 +143,24 @@ def test_reward_table_timeline(tiny):
     assert env.shortest == 3 and env.budget == 3 * 3 + 20
 
 
+def test_a_turn_costs_the_learner_its_ticks_as_in_the_simulator(tiny):
+    _, scenario, layout = tiny
+    turning = scenario.model_copy(update={"robots": scenario.robots.model_copy(update={"turn_s": 1.5})})
+    env = GoalNavEnv(turning, layout, robots=0, humans=0)
+    env.reset(seed=1, options={"start": (1, 3), "goal": (4, 3)})
+    log = []
+    for a in (WAIT, N, S, E, E):
+        _, reward, _, _, info = env.step(a)
+        log.append((ACTIONS[a], round(reward, 3), info["cell"], env.world.env.now))
+    assert log == [
+        ("wait", -0.25, (1, 3), 1.0),
+        ("north", -0.5, (1, 2), 2.0),    # faces north when placed: no turn, one tick
+        ("south", -0.75, (1, 3), 6.0),   # a U-turn (2 x 1.5 s), the move, up to the next tick: 4 ticks
+        ("east", -0.5, (2, 3), 9.0),     # a quarter turn (1.5 s) and the move: 3 ticks
+        ("east", 0.0, (3, 3), 10.0),     # straight on: one tick
+    ]
+
+
 def test_held_out_pairs_are_a_fixed_share_never_drawn_in_training(tiny):
     _, scenario, layout = tiny
     cells = main_region(layout)
