@@ -4,6 +4,10 @@
 # re-plan) robots meet head-on in the aisles and wait-for cycles (deadlocks)
 # follow; compare `--routing astar-reserve`, which plans around the others in
 # space and time, and sweep robots.count for the fleet the aisles can take.
+# What does turning cost here? With --set robots.turn_s=1 (2), both routings
+# planning with the turns, 5 replications: astar 362 -> 281 (244) orders/h,
+# astar-reserve 397 -> 327 (287); docs/simulation.md has the intervals, and
+# sweeps/narrow_aisle_turning.yaml runs that grid.
 name: narrow_aisle
 description: 41x21 floor of one-cell aisles, 24 robots, always 30 open orders; deadlocks happen.
 seed: 5

@@ -12,6 +12,10 @@ A policy that has not arrived within its step budget (``budget_factor`` times
 the shortest distance plus ``budget_slack`` ticks) hands the rest of the trip
 to ``astar`` (logged ``policy_fallback``), so no run hangs on a looping policy
 and the fallbacks are counted.
+
+The policies are heading-blind: with ``robots.turn_s`` a robot turns before
+a move in a new direction, which lengthens that tick, but no policy sees its
+heading (docs/simulation.md measures what that costs).
 """
 from __future__ import annotations
 
