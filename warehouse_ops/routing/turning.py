@@ -74,6 +74,11 @@ def turns_left(h: int, dx: int, dy: int) -> int:
     return 1 + min(quarters(h, need[0]), quarters(h, need[1]))
 
 
+TURNS_LEFT = {(h, sx, sy): turns_left(h, sx, sy) for h in (FREE, 0, 1, 2, 3) for sx in (-1, 0, 1) for sy in (-1, 0, 1)}
+""":func:`turns_left` by heading and the signs of dx, dy (the search's hot path looks it up)."""
+QUARTERS = {(a, b): quarters(a, b) for a in (FREE, 0, 1, 2, 3) for b in range(4)}
+
+
 def path_cost(path: list[Cell], heading_deg: int | None, costs: TurnCosts) -> float:
     """The planner's cost of driving *path* from *heading_deg* (the simulated time of it, see the module)."""
     total, h = 0.0, quarter_of(heading_deg)
@@ -103,16 +108,15 @@ def plan_turning(free: np.ndarray, dmap: np.ndarray, start: Cell, goal: Cell, he
     best = {(s0, h0): 0.0}
     parent = {(s0, h0): None}
     heap = [(dist[s0] * step_s + turns_left(h0, gx - start[0], gy - start[1]) * turn_s, 0.0, s0, h0)]
-    done = set()
+    turns, quarter = TURNS_LEFT, QUARTERS
+    inf = float("inf")
     while heap:
         _, neg_g, i, h = heapq.heappop(heap)
-        state = (i, h)
-        if state in done:
+        state, g = (i, h), -neg_g
+        if g > best[state]:  # popped before at a lower cost (the heuristic is consistent)
             continue
         if i == goal_i:
             return _unwind(parent, state, width)
-        done.add(state)
-        g = -neg_g
         x, y = i % width, i // width
         for d, (dx, dy) in enumerate(STEPS):
             nx_, ny = x + dx, y + dy
@@ -123,13 +127,14 @@ def plan_turning(free: np.ndarray, dmap: np.ndarray, start: Cell, goal: Cell, he
                 continue
             cost = g + step_s
             if d != h or g == 0.0:
-                cost += quarters(h, d) * turn_s + restart_s
+                cost += quarter[h, d] * turn_s + restart_s
             nxt = (j, d)
-            if nxt in done or best.get(nxt, float("inf")) <= cost:
+            if best.get(nxt, inf) <= cost:
                 continue
             best[nxt] = cost
             parent[nxt] = state
-            f = cost + dist[j] * step_s + turns_left(d, gx - nx_, gy - ny) * turn_s
+            sx, sy = gx - nx_, gy - ny
+            f = cost + dist[j] * step_s + turns[d, (sx > 0) - (sx < 0), (sy > 0) - (sy < 0)] * turn_s
             heapq.heappush(heap, (f, -cost, j, d))
     return None
 
