@@ -14,6 +14,7 @@ HERE = Path(__file__).resolve().parent
 
 BENCHMARKS = (
     ("routing: astar vs plain networkx.astar_path", "astar_speed.py"),
+    ("routing: turn-aware astar (turn_s = 1) vs free turns, medium.yaml", "turning_speed.py"),
     ("routing: dqn decisions for 100 robots at once vs astar", "dqn_speed.py"),
     ("simulation: medium.yaml", "sim_speed.py"),
     ("simulation vs pogema: medium map, 100 agents", "pogema_speed.py"),
