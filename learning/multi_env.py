@@ -9,6 +9,7 @@ and lets the agents steer the robots one tick (one robot step,
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -19,8 +20,10 @@ from pettingzoo import ParallelEnv
 from warehouse_ops.eventlog import EventLog
 from warehouse_ops.layout import Cell, Layout
 from warehouse_ops.lifelong import lifelong_cells
+from warehouse_ops.motion import HEADINGS, START_HEADING
 from warehouse_ops.routing import local_view
 from warehouse_ops.routing.stepwise import StepwiseRouter
+from warehouse_ops.routing.turning import quarter_of, quarters
 from warehouse_ops.scenario import Scenario
 from warehouse_ops.simulation import build_layout
 from warehouse_ops.world import World
@@ -63,6 +66,11 @@ class MultiRobotEnv(ParallelEnv):
       made before it); a move into a wall, rack, robot or human is a
       collision (refused, penalised); then the humans walk until the next
       tick, by their SimPy processes (they never enter a taken cell).
+    * Turns (``robots.turn_s`` > 0): a move in a new direction first turns
+      the robot on the spot for ⌈q · turn_s / tick⌉ ticks (q quarter turns;
+      event ``turn``, the step cost each tick, its actions meanwhile
+      ignored), then the move is tried, as a stepwise robot in the
+      simulator spends its turn and its move; the view has no heading.
     * Every robot still driving is truncated after ``max_steps`` ticks
       (default: the simulator's step budget for the longest first trip, 3 x
       its shortest distance + 20).
@@ -72,7 +80,7 @@ class MultiRobotEnv(ParallelEnv):
     :meth:`observe`, :meth:`act` and :meth:`advance` are the pieces of
     :meth:`step`, for learners that act in turn (Algorithm 3).
     ``info``: ``cell``, ``goal``, ``distance`` (to the goal) and after a move
-    ``event`` (``move``, ``wait``, ``goal`` (the end of a trip) or a
+    ``event`` (``move``, ``wait``, ``turn``, ``goal`` (the end of a trip) or a
     collision: ``obstacle``, ``robot``, ``human``) and ``near_miss``.
     """
 
@@ -174,6 +182,8 @@ class MultiRobotEnv(ParallelEnv):
         self._trip_length = dict(self.shortest)
         self.tick = 0
         self.step_s = 1.0 / self.scenario.robots.speed
+        self.heading = dict.fromkeys(self.agents, quarter_of(START_HEADING))
+        self._turning: dict[str, tuple[int, Cell]] = {}
         self._settle(0.0)
         self._frames: dict[str, int] = {}
         self._was_near = {a: self._is_near(a) for a in self.agents}
@@ -210,9 +220,11 @@ class MultiRobotEnv(ParallelEnv):
         traffic, r = self.world.traffic, self.rewards
         cell, goal = traffic.position[agent], self.goal[agent]
         dist = self.world.distances.to(goal)
-        nxt = local_view.target(cell, int(action), self._frames[agent])
+        nxt = self._turned(agent, cell, local_view.target(cell, int(action), self._frames[agent]))
         reward, near_miss = r.step, False
-        if nxt == cell:
+        if nxt is None:
+            event = "turn"
+        elif nxt == cell:
             event = "wait"
         elif not self.layout.is_free(nxt):
             event = "obstacle"
@@ -236,6 +248,29 @@ class MultiRobotEnv(ParallelEnv):
             self._trip_done(agent)
         info = self._info(agent, event=event, near_miss=near_miss)
         return reward, event == "goal" and self.tasks == "fixed", info
+
+    def _turned(self, agent: str, cell: Cell, nxt: Cell) -> Cell | None:
+        """The cell *agent* tries to move into this tick (its own: a wait), or None while it turns.
+
+        A move into a free neighbour in a new direction starts a turn; the
+        move comes at the end of it, whatever the agent asks meanwhile.
+        """
+        if agent in self._turning:
+            ticks, target = self._turning.pop(agent)
+            if ticks > 1:
+                self._turning[agent] = (ticks - 1, target)
+                return None
+            return target
+        turn_s = self.scenario.robots.turn_s
+        if not turn_s or nxt == cell or not self.layout.is_free(nxt):
+            return nxt
+        heading = HEADINGS[(nxt[0] - cell[0], nxt[1] - cell[1])] // 90
+        q = quarters(self.heading[agent], heading)
+        self.heading[agent] = heading
+        if not q:
+            return nxt
+        self._turning[agent] = (math.ceil(q * turn_s / self.step_s - 1e-9), nxt)
+        return None
 
     def _trip_done(self, agent: str) -> None:
         """Count the trip; with random tasks, the next goal at once."""

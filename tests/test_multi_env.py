@@ -79,6 +79,22 @@ def test_one_robot_as_a_timeline_wall_then_moves_then_the_goal():
     assert env.collisions == {"robot-0": 1} and env.tick == 7
 
 
+def test_a_turn_takes_its_ticks_before_the_move_as_in_the_simulator():
+    sc = inline_scenario(CORRIDOR, robots={"count": 1, "turn_s": 1.5}, humans={"count": 0})
+    env = MultiRobotEnv(sc, max_steps=20)
+    env.reset(seed=0)
+    east = action_to(env, "robot-0", (1, 0))
+    log = []
+    for _ in range(3):  # it faces north: 1.5 s of turning is 2 ticks, whatever it asks meanwhile, then the move
+        _, rew, _, _, info = env.step({"robot-0": east if not log else local_view.WAIT})
+        log.append((info["robot-0"]["event"], info["robot-0"]["cell"], round(rew["robot-0"], 6)))
+    _, _, _, _, info = env.step({"robot-0": action_to(env, "robot-0", (2, 0))})
+    r = env.rewards
+    assert log == [("turn", (0, 0), r.step), ("turn", (0, 0), r.step),
+                   ("move", (1, 0), round(r.step + r.progress, 6))]
+    assert info["robot-0"]["event"] == "move" and env.tick == 4  # straight on: no turn
+
+
 def test_robots_act_in_turn_and_a_move_into_a_human_is_a_refused_collision():
     sc = inline_scenario("H...H\n.....\n..P..\n.P...\n", robots={"count": 2}, humans={"count": 0})
     env = MultiRobotEnv(sc, tasks="fixed")
