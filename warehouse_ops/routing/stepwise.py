@@ -12,6 +12,10 @@ A policy that has not arrived within its step budget (``budget_factor`` times
 the shortest distance plus ``budget_slack`` ticks) hands the rest of the trip
 to ``astar`` (logged ``policy_fallback``), so no run hangs on a looping policy
 and the fallbacks are counted.
+
+The policies are heading-blind: with ``robots.turn_s`` a robot turns before
+a move in a new direction, which lengthens that tick, but no policy sees its
+heading (docs/simulation.md measures what that costs).
 """
 from __future__ import annotations
 
@@ -57,6 +61,7 @@ class StepwiseRouter(Router):
     def attach(self, world) -> None:
         """See the simulator's clock and who holds which cell (humans by name); no acceleration yet."""
         refuse_accel(world)
+        self.fallback.attach(world)
         self._env = world.env
         self.holder = world.traffic.holder
         self.humans = world.traffic.humans
@@ -143,4 +148,4 @@ class StepwiseRouter(Router):
         if robot.cell != goal and (until is None or not until.triggered):
             x, y = robot.cell
             w.log.add(env.now, "policy_fallback", name, x, y)
-            yield from drive(robot, goal, self.fallback.plan, until)
+            yield from drive(robot, goal, self.fallback.planner(robot), until)
