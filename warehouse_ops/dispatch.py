@@ -142,6 +142,10 @@ class Dispatcher:
         self.idle[robot.name] = robot
         self._assign()
 
+    def withdraw(self, robot) -> None:
+        """An idle robot is not ready after all (off to charge, or stranded): no task goes to it."""
+        self.idle.pop(robot.name, None)
+
     def station_served(self, task: Task) -> None:
         """A robot finished its visit to *task*'s station: one more may head there."""
         self.heading[task.station.id] -= 1

@@ -44,7 +44,7 @@ LOG_COLUMNS = (
     Column("other", pa.dictionary(pa.int32(), pa.string()), "the agent that held a wanted cell, the human of a "
            "near miss or safety stop, or the rest of a deadlock cycle"),
     Column("value", pa.float64(), "a number some events carry: the separation of a near miss (cells), the "
-           "length of a deadlock cycle, the new heading of a turn (degrees), the due time of an order (s)"),
+           "length of a deadlock cycle, the new heading of a turn (degrees), the due time of an order (s), a robot's state of charge (0..1)"),
     Column("role", pa.dictionary(pa.int8(), pa.string()),
            "the agent's role, `robot` or `human`: given on its `spawn`, filled in on every row of the agent"),
 )
@@ -122,6 +122,17 @@ EVENTS: dict[str, Event] = _catalogue(
     Event("drop", "A robot puts `qty` units of `sku` into `slot`.", AGENT + ("order", "slot", "qty", "sku")),
     Event("task_done", "A robot finishes its task.", AGENT + ("order", "kind")),
     Event("goal_reached", "Lifelong mode: a robot reaches its goal cell.", AGENT),
+    Event("charger", "A battery charger exists at (x, y) (at t = 0).", ("x", "y")),
+    Event("charge_request", "A robot needs a charger (`robots.battery`): it leaves the idle robots; `value` is its "
+          "state of charge (0..1).", AGENT + ("value",)),
+    Event("charge_assigned", "A charger is the robot's (at once if one is free, else when the first comes free); "
+          "it drives there; `value` is its state of charge.", AGENT + ("value",)),
+    Event("charge_start", "A robot starts charging on the charger at (x, y); `value` is its state of charge.",
+          AGENT + ("value",)),
+    Event("charge_end", "A robot is charged (to `robots.battery.high`) and leaves the charger; `value` is its state "
+          "of charge.", AGENT + ("value",)),
+    Event("battery_empty", "A robot's battery ran flat: it holds (x, y) and is out of the run; `value` is its state "
+          "of charge (0, or just below after its last move).", AGENT + ("value",)),
     Event("end", "The end of simulated time."),
 )
 """Every event the simulator logs, by name."""

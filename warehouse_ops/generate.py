@@ -34,6 +34,9 @@ Precisely:
   ``dock_side``, each ``station_cells`` adjacent cells along the wall, evenly
   spaced with at least one free cell between neighbouring stations. On a
   shared wall the two kinds are interleaved (P D P for 2 + 1).
+* ``chargers`` > 0: charger cells (``C``) along the ``dock_side`` wall, in
+  the first free row/column as the docks, evenly spaced over the wall's cells
+  that are no dock and no neighbour of one (this needs ``front_width >= 2``).
 * ``homes`` > 0: ``H`` cells in the outbound front area, in rows 2, 4, ...
   cells in from the wall (never the row next to the stations, nor the row
   next to the racks) and on every other cell along the stretch of wall that
@@ -140,6 +143,24 @@ def _home_cells(c: GenerateConfig, width: int, height: int, where: Where) -> lis
     return [room[(2 * i + 1) * len(room) // (2 * c.homes)] for i in range(c.homes)]
 
 
+def _charger_cells(c: GenerateConfig, width: int, height: int, grid: list[list[str]], where: Where) -> list[Cell]:
+    """The ``chargers`` cells along the dock-side wall: evenly spread over its cells clear of the stations."""
+    if c.chargers == 0:
+        return []
+    side = c.dock_side
+    if c.front_width < 2:
+        raise InputError(f"{where(f'{KEY}.chargers')}: chargers stand along the {side} wall and need "
+                         f"front_width >= 2 (it is {c.front_width})")
+    length = height if side in ("left", "right") else width
+    cells = [_cell(side, 0, a, width, height) for a in range(1, length - 1)]
+    taken = {i for i, (x, y) in enumerate(cells) if grid[y][x] != "."}
+    room = [cell for i, cell in enumerate(cells) if not taken & {i - 1, i, i + 1}]
+    if c.chargers > len(room):
+        raise InputError(f"{where(f'{KEY}.chargers')}: {c.chargers} chargers do not fit along the {side} wall "
+                         f"(room for {len(room)} cells clear of the stations)")
+    return [room[(2 * i + 1) * len(room) // (2 * c.chargers)] for i in range(c.chargers)]
+
+
 def _check(c: GenerateConfig, where: Where) -> None:
     """Reject parameters that give no valid layout before drawing it."""
     if c.outbound_stations == 0 and c.inbound_stations == 0:
@@ -173,4 +194,6 @@ def generate_layout_text(config: GenerateConfig, where: Where = str) -> str:
                 grid[y][x] = ch
     for x, y in _home_cells(c, width, height, where):
         grid[y][x] = "H"
+    for x, y in _charger_cells(c, width, height, grid, where):
+        grid[y][x] = "C"
     return "\n".join("".join(row) for row in grid) + "\n"

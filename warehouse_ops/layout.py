@@ -9,11 +9,15 @@ Two text formats are read:
     P  outbound pick/pack station cell (free)
     D  inbound dock cell (free)
     H  robot home / parking cell (free)
+    C  battery charger (free: a robot stands on it to charge)
     w  walkway: free floor that humans keep to (if any ``w`` exists)
 
 * MovingAI ``.map`` files (header ``type``/``height``/``width``/``map``;
   ``.`` and ``G`` free, ``@ O T W`` blocked), whose slots and stations are
   derived by :func:`derive_features`.
+
+Chargers are ``C`` cells, or (``chargers`` > 0, on a layout without any)
+derived by :func:`place_chargers`.
 
 A slot is a rack cell with a free 4-neighbour; its access cell is the first
 free neighbour in the order north, south, west, east. Adjacent station cells
@@ -39,7 +43,7 @@ from .inputfiles import read_input
 Cell = tuple[int, int]  # (x, y): x = column, y = row, (0, 0) top-left
 
 LAYOUT_CHARS = {".": "free", "#": "wall", "R": "rack", "P": "outbound", "D": "inbound",
-                "H": "home", "w": "walkway"}
+                "H": "home", "w": "walkway", "C": "charger"}
 MOVINGAI_FREE = set(".G")
 MOVINGAI_BLOCKED = set("@OTW")
 NEIGHBOURS = ((0, -1), (0, 1), (-1, 0), (1, 0))  # north, south, west, east
@@ -77,6 +81,7 @@ class Layout:
     walkways: tuple[Cell, ...]
     source: str = "<layout>"
     chars: tuple[str, ...] = field(default=(), repr=False)
+    chargers: tuple[Cell, ...] = ()
 
     @property
     def height(self) -> int:
@@ -203,10 +208,10 @@ def _layout_codes(text: str, source: str, line_offset: int = 0) -> tuple[list[st
 
 
 def parse_layout_text(text: str, source: str = "<layout>", *, slot_capacity: int = 50,
-                      line_offset: int = 0) -> Layout:
-    """Read the project's layout text into a validated :class:`Layout`."""
+                      line_offset: int = 0, chargers: int = 0) -> Layout:
+    """Read the project's layout text into a validated :class:`Layout` (*chargers*: derived, see :func:`place_chargers`)."""
     lines, codes, lead = _layout_codes(text, source, line_offset)
-    return _build(lines, codes, source, slot_capacity, line_offset + lead)
+    return _build(lines, codes, source, slot_capacity, line_offset + lead, chargers)
 
 
 def _movingai_free(text: str, source: str) -> tuple[np.ndarray, int]:
@@ -263,11 +268,11 @@ def parse_movingai_grid(text: str, source: str = "<map>") -> tuple[list[str], in
 
 
 def parse_movingai(text: str, source: str = "<map>", *, slot_capacity: int = 50,
-                   outbound_stations: int = 2, inbound_stations: int = 1) -> Layout:
-    """Read a MovingAI ``.map``; slots and stations are derived (see :func:`derive_features`)."""
+                   outbound_stations: int = 2, inbound_stations: int = 1, chargers: int = 0) -> Layout:
+    """Read a MovingAI ``.map``; slots, stations and *chargers* are derived (see :func:`derive_features`)."""
     free, first = _movingai_free(text, source)
     codes = derive_features(free, outbound_stations, inbound_stations)
-    return _build(_rows(codes), codes, source, slot_capacity, first)
+    return _build(_rows(codes), codes, source, slot_capacity, first, chargers)
 
 
 def grid_only(free: np.ndarray, source: str) -> Layout:
@@ -361,11 +366,18 @@ def _spaced(cells: list[int], n: int) -> list[int]:
     return kept
 
 
-def _build(lines: list[str], codes: np.ndarray, source: str, slot_capacity: int, line_offset: int) -> Layout:
+def _build(lines: list[str], codes: np.ndarray, source: str, slot_capacity: int, line_offset: int,
+           chargers: int = 0) -> Layout:
     """Turn checked character rows (and their codes) into a Layout and validate reachability."""
     free = _kinds_free(codes)
     if not free.any():
         raise InputError(f"{source}: the map has no free cell")
+    if chargers:
+        if (codes == ord("C")).any():
+            raise InputError(f"{source}: the layout marks 'C' chargers and layout.chargers asks for {chargers} "
+                             f"more: give one or the other")
+        codes = place_chargers(codes, free, chargers, source)
+        lines = _rows(codes)
     slots = _slots(codes == ord("R"), free, source, slot_capacity, line_offset)
     stations = tuple(s for kind, prefix, ch in (("outbound", "out", "P"), ("inbound", "in", "D"))
                      for s in _stations(codes == ord(ch), kind, prefix))
@@ -373,9 +385,45 @@ def _build(lines: list[str], codes: np.ndarray, source: str, slot_capacity: int,
         raise InputError(f"{source}: the layout has no station: mark at least one outbound "
                          f"'P' or inbound 'D' cell")
     layout = Layout(free=free, slots=slots, stations=stations, homes=_cells(codes == ord("H")),
-                    walkways=_cells(codes == ord("w")), source=source, chars=tuple(lines))
+                    walkways=_cells(codes == ord("w")), source=source, chars=tuple(lines),
+                    chargers=_cells(codes == ord("C")))
     _check_reachable(layout, line_offset)
     return layout
+
+
+def place_chargers(codes: np.ndarray, free: np.ndarray, n: int, source: str = "<layout>") -> np.ndarray:
+    """*codes* with *n* floor cells made chargers ``C``: a deterministic rule.
+
+    Candidates are plain floor cells (``.``) of the largest free region that
+    are no slot access cell and no neighbour of a station; they rank nearest
+    the grid's edge first, then on open floor (most free 8-neighbours), then
+    row-major; no two chargers are 8-adjacent. Fewer than *n* found is an
+    input error naming ``layout.chargers``.
+    """
+    from .distances import components
+    label = components(free)
+    main = np.bincount(label.ravel())[1:].argmax() + 1
+    h, w = free.shape
+    station = (codes == ord("P")) | (codes == ord("D"))
+    near_station = station | _shifted(station, 0, -1) | _shifted(station, 0, 1) | _shifted(station, -1, 0) \
+        | _shifted(station, 1, 0)
+    rack = codes == ord("R")
+    access = _shifted(rack, 0, -1) | _shifted(rack, 0, 1) | _shifted(rack, -1, 0) | _shifted(rack, 1, 0)
+    ok = (codes == ord(".")) & (label == main) & ~near_station & ~access
+    ys, xs = np.nonzero(ok)
+    edge = np.minimum(np.minimum(xs, w - 1 - xs), np.minimum(ys, h - 1 - ys))
+    padded = np.pad(free, 1)
+    openness = sum(padded[1 + dy:1 + dy + h, 1 + dx:1 + dx + w] for dy in (-1, 0, 1) for dx in (-1, 0, 1))[ys, xs]
+    out = codes.copy()
+    chosen: list[Cell] = []
+    for k in np.lexsort((xs, ys, -openness, edge)):
+        x, y = int(xs[k]), int(ys[k])
+        if all(max(abs(x - cx), abs(y - cy)) > 1 for cx, cy in chosen):
+            chosen.append((x, y))
+            out[y, x] = ord("C")
+            if len(chosen) == n:
+                return out
+    raise InputError(f"{source}: layout.chargers: room for {len(chosen)} chargers on this layout, not {n}")
 
 
 def _cells(mask: np.ndarray) -> tuple[Cell, ...]:
@@ -428,7 +476,12 @@ def _check_reachable(layout: Layout, line_offset: int) -> None:
               ([s.access for s in layout.slots],
                lambda i, cells: (f"slot {layout.slots[i].id} (rack at x={layout.slots[i].rack[0]}, "
                                  f"y={layout.slots[i].rack[1]}) access cell")),
-              (list(layout.homes), lambda i, cells: "home")]
+              (list(layout.homes), lambda i, cells: "home"),
+              (list(layout.chargers), lambda i, cells: "charger 'C'")]
+    for x, y in layout.chargers:
+        if not layout.neighbours((x, y)):
+            raise InputError(f"{_where(layout.source, x, y, line_offset)}: charger 'C' is walled in (no free "
+                             f"neighbour), so no robot can reach it")
     for cells, what in groups:
         if not cells:
             continue
@@ -460,10 +513,10 @@ def with_slot_capacities(layout: Layout, capacities: list[tuple[int, int, int]],
 
 
 def read_layout_file(path, *, slot_capacity: int = 50, outbound_stations: int = 2,
-                     inbound_stations: int = 1) -> Layout:
+                     inbound_stations: int = 1, chargers: int = 0) -> Layout:
     """Read a layout file: MovingAI if it starts with a ``type`` header, else layout text."""
     path, text = _read_map(path)
     if _is_movingai(text):
-        return parse_movingai(text, str(path), slot_capacity=slot_capacity,
-                              outbound_stations=outbound_stations, inbound_stations=inbound_stations)
-    return parse_layout_text(text, str(path), slot_capacity=slot_capacity)
+        return parse_movingai(text, str(path), slot_capacity=slot_capacity, outbound_stations=outbound_stations,
+                              inbound_stations=inbound_stations, chargers=chargers)
+    return parse_layout_text(text, str(path), slot_capacity=slot_capacity, chargers=chargers)

@@ -14,15 +14,15 @@ class NoRoom(ValueError):
 def home_cells(layout: Layout, distances: DistanceMaps, n: int) -> list[Cell]:
     """*n* robot homes: the layout's ``H`` cells, then derived ones.
 
-    Derived homes are free cells that are no station, slot access or
-    neighbour of a station, preferring open floor (most free 8-neighbours)
+    Derived homes are free cells that are no station, slot access cell,
+    charger or neighbour of a station, preferring open floor (most free 8-neighbours)
     near the outbound stations, and never 4-adjacent to another home.
     """
     homes = list(layout.homes[:n])
     if len(homes) == n:
         return homes
     taken = set(homes)
-    banned = set(layout.station_cells) | set(layout.access_cells)
+    banned = set(layout.station_cells) | set(layout.access_cells) | set(layout.chargers)
     for c in layout.station_cells:
         banned.update(layout.neighbours(c))
     anchor = (layout.stations_of("outbound") or layout.stations)[0].cells[0]
@@ -50,12 +50,12 @@ def queue_cells(layout: Layout, distances: DistanceMaps, homes: list[Cell], want
     """Cells where robots wait for each station, up to *wanted* per station.
 
     Free cells 2 to 8 steps from the station that are no station cell, no
-    neighbour of one, no slot access cell and no home, on open floor (most
+    neighbour of one, no slot access cell, no charger and no home, on open floor (most
     free 8-neighbours first, then nearest), never 4-adjacent to another queue
     cell, so waiting robots neither block a station's exit nor wall off the
     floor. Each cell serves one station.
     """
-    banned = set(layout.station_cells) | set(layout.access_cells) | set(homes)
+    banned = set(layout.station_cells) | set(layout.access_cells) | set(homes) | set(layout.chargers)
     for c in layout.station_cells:
         banned.update(layout.neighbours(c))
     taken: set[Cell] = set()

@@ -88,6 +88,8 @@ class GenerateConfig(Strict):
     inbound_stations: int = Field(1, ge=0, description="inbound docks")
     station_cells: int = Field(2, ge=1, description="hand-over cells per station (its capacity)")
     homes: int = Field(0, ge=0, description="robot home cells in the open front area (0 = one per robot, placed by the simulator)")
+    chargers: int = Field(0, ge=0, description="battery chargers (`C`) along the dock-side wall, evenly spaced, "
+                          "clear of the docks (needs front_width >= 2)")
 
     @model_validator(mode="after")
     def _size(self):
@@ -117,6 +119,9 @@ class LayoutConfig(Strict):
         "(a cell that is not an R is an error naming the entry, e.g. layout.slot_capacities.1)")
     outbound_stations: int = Field(2, ge=0, description="outbound stations derived on a MovingAI map")
     inbound_stations: int = Field(1, ge=0, description="inbound docks derived on a MovingAI map")
+    chargers: int = Field(0, ge=0, description="battery chargers derived on a layout without `C` cells (a MovingAI "
+                          "map, say): free cells nearest the map's edge, on open floor, clear of stations, slot "
+                          "access cells and each other")
 
     @model_validator(mode="after")
     def _one_source(self):
@@ -150,6 +155,33 @@ class StationConfig(Strict):
         return cv
 
 
+class BatteryConfig(Strict):
+    """A robot's battery: what moving and standing by cost, how fast it charges, when it goes to charge."""
+    capacity: float = Field(..., gt=0, description="energy a full battery holds (energy units; robots start full)")
+    per_cell: float = Field(..., ge=0, description="energy per cell moved empty")
+    per_cell_loaded: float | None = Field(None, ge=0, description="energy per cell moved carrying a line (from its "
+                                          "pick or receive to its hand-over or drop); none: per_cell")
+    idle_per_s: float = Field(0.0, ge=0, description="energy per second without a task and off a charger "
+                              "(parked, queueing for a charger, driving to one)")
+    charge_per_s: float = Field(..., gt=0, description="energy a charger puts in per second")
+    low: float = Field(0.2, ge=0, le=1, description="share of capacity at or below which a robot goes to charge "
+                       "(checked after each task, and while it idles)")
+    high: float = Field(0.8, gt=0, le=1, description="share of capacity at which a robot leaves the charger")
+    near_cells: int = Field(10, ge=0, description="charging opportunistic: an idle robot below high tops up at a "
+                            "free charger at most this many cells away")
+
+    @model_validator(mode="after")
+    def _shares(self):
+        if self.low >= self.high:
+            raise KeyedError(("low",), f"must be below high ({self.low:g} >= {self.high:g})")
+        return self
+
+    @property
+    def loaded(self) -> float:
+        """Energy per cell moved carrying a line."""
+        return self.per_cell if self.per_cell_loaded is None else self.per_cell_loaded
+
+
 class RobotConfig(Strict):
     """The robot fleet."""
     count: Annotated[int, Limited("robots")] = Field(10, ge=0, description="number of robots")
@@ -164,6 +196,11 @@ class RobotConfig(Strict):
     dispatch: str = Field("nearest", description="task assignment rule: " + _names(DISPATCH))
     station_wip: int = Field(3, ge=1, description="robots heading to one station at most, per hand-over cell")
     return_home: bool = Field(True, description="idle robots drive back to their home cell")
+    battery: BatteryConfig | None = Field(None, description="the energy model (needs chargers); none: robots never "
+                                          "run flat")
+    charging: Literal["threshold", "opportunistic"] = Field(
+        "threshold", description="threshold: a robot charges when its battery is at or below low; opportunistic: "
+        "also when it idles below high within battery.near_cells of a free charger")
 
     @field_validator("dispatch")
     @classmethod

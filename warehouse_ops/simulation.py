@@ -21,14 +21,15 @@ def build_layout(scenario: Scenario) -> Layout:
     if cfg.map is not None:
         layout = read_layout_file(scenario.path(cfg.map), slot_capacity=cfg.slot_capacity,
                                   outbound_stations=cfg.outbound_stations,
-                                  inbound_stations=cfg.inbound_stations)
+                                  inbound_stations=cfg.inbound_stations, chargers=cfg.chargers)
     elif cfg.text is not None:
         layout = parse_layout_text(cfg.text, f"{scenario.source}: layout.text", slot_capacity=cfg.slot_capacity,
-                                   line_offset=scenario.layout_text_line)
+                                   line_offset=scenario.layout_text_line, chargers=cfg.chargers)
     else:
         from .generate import generate_layout_text
         layout = parse_layout_text(generate_layout_text(cfg.generate, scenario.where),
-                                   f"{scenario.source}: layout.generate", slot_capacity=cfg.slot_capacity)
+                                   f"{scenario.source}: layout.generate", slot_capacity=cfg.slot_capacity,
+                                   chargers=cfg.chargers)
     if not cfg.slot_capacities:
         return layout
     return with_slot_capacities(layout, [(c.x, c.y, c.capacity) for c in cfg.slot_capacities], scenario.where)

@@ -9,6 +9,7 @@ from .agents.robots import Robot
 from .catalogue import DISPATCH, ROUTING, SLOTTING
 from .clock import Clock
 from .dispatch import Dispatcher
+from .energy import Chargers, LoadWatch, MeteredTraffic
 from .distances import DistanceMaps
 from .errors import InputError
 from .eventlog import EventLog
@@ -27,6 +28,16 @@ STREAMS = ORDER_STREAMS + ("initial_stock", "robots", "humans", "slotting", "ser
 MAX_WAYPOINTS = 256
 
 
+def check_energy(scenario: Scenario, layout: Layout) -> None:
+    """A battery needs chargers, and a mode with tasks between which to charge."""
+    if not layout.chargers:
+        raise InputError(f"{scenario.where('robots.battery')}: the layout {layout.source} has no charger: mark "
+                         f"'C' cells in the layout text, or set layout.chargers (or layout.generate.chargers)")
+    if scenario.orders.mode == "lifelong":
+        raise InputError(f"{scenario.where('robots.battery')}: batteries need orders (robots charge between "
+                         f"tasks); lifelong mode has none")
+
+
 def spawn_streams(seed: int) -> dict[str, np.random.Generator]:
     """One child generator per random stream, from one SeedSequence (order fixed for CRN)."""
     children = np.random.SeedSequence(seed).spawn(len(STREAMS))
@@ -40,7 +51,12 @@ class World:
                  policy_dirs: dict[str, str] | None = None):
         self.config = scenario
         self.layout = layout
-        self.log = log
+        self.batteries: dict = {}
+        """robot name -> its Battery (runs with ``robots.battery``)"""
+        battery = scenario.robots.battery is not None
+        if battery:
+            check_energy(scenario, layout)
+        self.log = LoadWatch(log, self.batteries) if battery else log
         self.env = simpy.Environment()
         self.clock = Clock(self.env, 1.0 / scenario.robots.speed)
         self.rng = spawn_streams(scenario.seed)
@@ -57,7 +73,11 @@ class World:
         self.slotter = SLOTTING.make(policies.slotting, context, policy_dirs.get("slotting"),
                                      policies.settings(SLOTTING, policies.slotting))
         safety = scenario.safety
-        self.traffic = Traffic(self.env, log, safety.protective_distance, safety.stop, safety.recheck_s)
+        if battery:
+            self.traffic = MeteredTraffic(self.env, log, safety.protective_distance, safety.stop, safety.recheck_s,
+                                          batteries=self.batteries)
+        else:
+            self.traffic = Traffic(self.env, log, safety.protective_distance, safety.stop, safety.recheck_s)
         self.station_cells = {s.id: simpy.Store(self.env) for s in layout.stations}
         for s in layout.stations:
             self.station_cells[s.id].items.extend(s.cells)
@@ -92,10 +112,13 @@ class World:
         """Log the slots and stock, place the agents, start every process."""
         self.router.attach(self)
         self._stock_slots()
+        self.chargers = Chargers(self)
         homes = self.homes
         robot_seeds = self.rng["robots"].bit_generator.seed_seq.spawn(len(homes))
         for i, (home, ss) in enumerate(zip(homes, robot_seeds)):
             robot = Robot(self, i, home, np.random.default_rng(ss))
+            if robot.battery is not None:
+                self.batteries[robot.name] = robot.battery
             self.traffic.place(robot.name, home)
             self.router.placed(robot)
             self.env.process(chase_goals(robot, self.goals) if self.goals else robot.run())

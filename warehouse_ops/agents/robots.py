@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 import simpy
 
+from ..energy import Battery, Stranded, recharge, strand, wants_charge
 from ..layout import Cell
 from ..motion import START_HEADING, Motion, face
 from ..tasks import Task
@@ -20,36 +21,66 @@ class Robot:
         self.inbox = simpy.Store(world.env)
         self.release_on_leave: tuple[simpy.Store, Cell] | None = None
         self.heading = START_HEADING
+        battery = world.config.robots.battery
+        self.battery = Battery(battery, world.env) if battery is not None else None
 
     @property
     def cell(self) -> Cell:
         return self.world.traffic.position[self.name]
 
     def run(self):
-        """Process: serve tasks forever."""
+        """Process: serve tasks forever (with a battery: charge when it runs low, stop when it runs flat)."""
+        try:
+            yield from self.work()
+        except Stranded:
+            strand(self)
+
+    def work(self):
+        """Process: take a task, serve it, again; with a battery, go to charge between tasks when it is due."""
         w = self.world
+        battery = self.battery
         while True:
+            if battery is not None and wants_charge(self):
+                yield from recharge(self)
+                continue
             w.dispatcher.robot_idle(self)
             get = self.inbox.get()
-            while not get.triggered:
-                if self.needs_to_park():
-                    yield from self.travel(self.home, until=get)
+            if battery is None:
+                yield from self.stand_by(get)
+            else:
+                low = battery.alarm(battery.config.low)
+                yield from self.stand_by(get if low is None else get | low)
+                if not get.triggered:  # it idled down to low: off to charge
+                    w.dispatcher.withdraw(self)
+                    get.cancel()
                     continue
-                nudge = w.traffic.park(self.name)
-                yield get | nudge
-                w.traffic.unpark(self.name)
-                if not get.triggered:
-                    yield from self.step_aside(until=get)
+                battery.busy()
             task = yield get
             yield from self.serve(task)
+            if battery is not None:
+                battery.idle()
+
+    def stand_by(self, until: simpy.Event):
+        """Process: stand idle until *until* fires: parked out of the way, making way for anyone who asks."""
+        w = self.world
+        while not until.triggered:
+            if self.needs_to_park():
+                yield from self.travel(self.home, until=until)
+                continue
+            nudge = w.traffic.park(self.name)
+            yield until | nudge
+            w.traffic.unpark(self.name)
+            if not until.triggered:
+                yield from self.step_aside(until=until)
 
     def needs_to_park(self) -> bool:
-        """Idle robots go home (always when they stand on a station or slot access cell)."""
+        """Idle robots go home (always when they stand on a station, slot access cell or charger)."""
         cell = self.cell
         if cell == self.home:
             return False
-        return self.world.config.robots.return_home or cell in self.world.layout.station_cells \
-            or cell in self.world.layout.access_cells
+        layout = self.world.layout
+        return self.world.config.robots.return_home or cell in layout.station_cells \
+            or cell in layout.access_cells or cell in layout.chargers
 
     def serve(self, task: Task):
         """Process: one task from assignment to hand-over."""

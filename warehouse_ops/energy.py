@@ -1,0 +1,222 @@
+"""The energy model (``robots.battery``): batteries that drain as robots move and idle, and chargers they queue for.
+
+A robot starts full (``capacity``). Each cell it enters costs ``per_cell``,
+or ``per_cell_loaded`` while it carries units (from a ``pick`` or ``receive``
+to the ``handover`` or ``drop`` that empties it); each second without a task
+and off a charger costs ``idle_per_s``. At or below ``low`` (checked after
+each task, and by an alarm while it idles), or with ``robots.charging:
+opportunistic`` also when it becomes idle below ``high`` within
+``near_cells`` of a free charger, it leaves the dispatcher's idle robots and
+goes to charge: it takes the nearest free charger, or (all taken) stands by
+for the first to come free, drives there through the run's router, charges
+``charge_per_s`` up to ``high`` and goes back to work. A robot whose charge
+reaches 0 logs ``battery_empty`` and stops where it stands, holding its cell
+(its task, if it had one, is lost with it). The log carries all of it, so
+:mod:`.energy_check` recomputes every charge from the log alone.
+
+Moves are metered by :class:`MeteredTraffic` (the cell layer with one hook
+per move) and loads by :class:`LoadWatch` (the robots' own log rows): both
+exist only in runs with batteries, so a run without them is untouched.
+"""
+from __future__ import annotations
+
+import math
+
+import simpy
+
+from .traffic import Traffic
+
+LOADS = {"pick": 1, "receive": 1, "handover": -1, "drop": -1}
+"""Events that load (+) or unload (-) a robot by their ``qty``."""
+
+
+class Stranded(Exception):
+    """A robot's battery ran flat: it stops where it stands, out of the run."""
+
+
+class Battery:
+    """One robot's charge: drained per cell (more when loaded) and per idle second, filled at a charger."""
+
+    def __init__(self, config, env: simpy.Environment):
+        self.config = config
+        self.env = env
+        self.energy = config.capacity
+        """energy at ``since`` (moves since then already taken off)"""
+        self.since: float | None = env.now
+        """when it last became idle (draining ``idle_per_s``), None on a task or a charger"""
+        self.carried = 0
+        self.per_cell, self.per_cell_loaded = config.per_cell, config.loaded
+
+    def level(self) -> float:
+        """Energy now."""
+        if self.since is None:
+            return self.energy
+        return self.energy - self.config.idle_per_s * (self.env.now - self.since)
+
+    def soc(self) -> float:
+        """State of charge now, a share of capacity."""
+        return self.level() / self.config.capacity
+
+    def moved(self) -> None:
+        """A cell entered: its cost; :class:`Stranded` when that empties the battery."""
+        self.energy -= self.per_cell_loaded if self.carried > 0 else self.per_cell
+        if self.level() <= 0:
+            raise Stranded
+
+    def busy(self) -> None:
+        """On a task (or a charger): no idle drain."""
+        self.energy, self.since = self.level(), None
+
+    def idle(self) -> None:
+        """Without a task, off a charger: idle drain from now."""
+        self.energy, self.since = self.level(), self.env.now
+
+    def seconds_to(self, share: float) -> float:
+        """Idle seconds until the charge is down to *share* of capacity (inf without idle drain)."""
+        rate = self.config.idle_per_s
+        if rate <= 0:
+            return math.inf
+        return max(0.0, (self.level() - share * self.config.capacity) / rate)
+
+    def alarm(self, share: float) -> simpy.Event | None:
+        """An event at the time idling takes the charge down to *share* (None if it never does)."""
+        seconds = self.seconds_to(share)
+        return None if math.isinf(seconds) else self.env.timeout(seconds)
+
+
+class MeteredTraffic(Traffic):
+    """The cell layer that charges each robot's battery for every cell it enters."""
+
+    def __init__(self, *args, batteries: dict[str, Battery], **kwargs):
+        super().__init__(*args, **kwargs)
+        self.batteries = batteries
+
+    def _move(self, agent, cell) -> None:
+        super()._move(agent, cell)
+        battery = self.batteries.get(agent)
+        if battery is not None:
+            battery.moved()
+
+
+class LoadWatch:
+    """The event log as the robots see it: a robot's battery learns what it carries from the rows it logs."""
+
+    def __init__(self, log, batteries: dict[str, Battery]):
+        self.log = log
+        self.batteries = batteries
+
+    def add(self, t, event, agent=None, x=None, y=None, order=None, slot=None, qty=None, sku=None, kind=None,
+            other=None, value=None, role=None) -> None:
+        """As :meth:`EventLog.add`; a load or unload moves the logging robot's ``carried``."""
+        sign = LOADS.get(event)
+        if sign is not None and agent in self.batteries:
+            self.batteries[agent].carried += sign * (qty or 0)
+        self.log.add(t, event, agent, x, y, order, slot, qty, sku, kind, other, value, role)
+
+    def __getattr__(self, name):
+        return getattr(self.log, name)
+
+
+class Chargers:
+    """The run's chargers: one robot each (a capacity-1 SimPy Resource per charger cell); the others queue."""
+
+    def __init__(self, world):
+        self.world = world
+        self.cells = world.layout.chargers
+        self.slots = [simpy.Resource(world.env, 1) for _ in self.cells]
+        for x, y in self.cells:
+            world.log.add(0.0, "charger", None, x, y)
+
+    def by_distance(self, cell) -> list[int]:
+        """Charger indices, nearest to *cell* first (true path length; ties: charger order)."""
+        dist = [int(self.world.distances.to(c)[cell[1], cell[0]]) for c in self.cells]
+        return sorted((i for i in range(len(dist)) if dist[i] >= 0), key=lambda i: (dist[i], i))
+
+    def free_near(self, cell, cells: int) -> bool:
+        """Whether a free charger is at most *cells* away from *cell*."""
+        for i in self.by_distance(cell):
+            if self.world.distances.to(self.cells[i])[cell[1], cell[0]] > cells:
+                return False
+            if self._free(i):
+                return True
+        return False
+
+    def _free(self, i: int) -> bool:
+        slot = self.slots[i]
+        return slot.count == 0 and not slot.queue
+
+    def acquire(self, robot):
+        """Process: the nearest free charger, else the first of all to come free (standing by meanwhile).
+
+        Returns (index, request); :class:`Stranded` if the idle drain empties
+        the battery before one comes free.
+        """
+        order = self.by_distance(robot.cell)
+        free = [i for i in order if self._free(i)]
+        if free:
+            req = self.slots[free[0]].request()
+            yield req
+            return free[0], req
+        env = self.world.env
+        reqs = [self.slots[i].request() for i in order]
+        granted = env.any_of(reqs)
+        empty = robot.battery.alarm(0.0)
+        yield from robot.stand_by(granted if empty is None else granted | empty)
+        if not granted.triggered:
+            for req in reqs:
+                req.cancel()
+            raise Stranded
+        chosen = next(k for k, req in enumerate(reqs) if req.triggered)
+        for k, req in enumerate(reqs):
+            if k != chosen:
+                if req.triggered:
+                    self.slots[order[k]].release(req)
+                else:
+                    req.cancel()
+        return order[chosen], reqs[chosen]
+
+
+def wants_charge(robot) -> bool:
+    """At or below ``low``; or (opportunistic) below ``high`` with a free charger near."""
+    w = robot.world
+    battery = robot.battery
+    cfg = battery.config
+    soc = battery.soc()
+    if soc <= cfg.low:
+        return True
+    return w.config.robots.charging == "opportunistic" and soc < cfg.high and \
+        w.chargers.free_near(robot.cell, cfg.near_cells)
+
+
+def recharge(robot):
+    """Process: get a charger, drive there, charge to ``high``, leave it; logs each step with the state of charge."""
+    w = robot.world
+    log, env, battery = w.log, w.env, robot.battery
+    if battery.level() <= 0:
+        raise Stranded
+    log.add(env.now, "charge_request", robot.name, *robot.cell, value=battery.soc())
+    i, req = yield from w.chargers.acquire(robot)
+    log.add(env.now, "charge_assigned", robot.name, *robot.cell, value=battery.soc())
+    cell = w.chargers.cells[i]
+    try:
+        yield from robot.travel(cell)
+        battery.busy()
+        log.add(env.now, "charge_start", robot.name, *cell, value=battery.soc())
+        full = battery.config.high * battery.config.capacity
+        yield env.timeout(max(0.0, full - battery.energy) / battery.config.charge_per_s)
+        battery.energy = max(full, battery.energy)
+        log.add(env.now, "charge_end", robot.name, *cell, value=battery.soc())
+        battery.idle()
+    finally:
+        w.chargers.slots[i].release(req)
+
+
+def strand(robot) -> None:
+    """*robot* ran flat: log ``battery_empty``; it holds its cell, out of the dispatcher's (and a planner's) reach."""
+    w = robot.world
+    w.dispatcher.withdraw(robot)
+    x, y = robot.cell
+    w.log.add(w.env.now, "battery_empty", robot.name, x, y, value=robot.battery.soc())
+    hold = getattr(w.router, "hold", None)  # reservation planners: it rests there for good
+    if hold is not None:
+        hold(robot.name, robot.cell, w.clock.tick())
