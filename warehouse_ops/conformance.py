@@ -198,7 +198,7 @@ def slots(scenario: Scenario, layout: Layout, dirs: dict[str, str]) -> list[str]
 def runs(scenario: Scenario, layout: Layout, dirs: dict[str, str]) -> list[str]:
     """A run keeps the log's invariants, moves robots and completes orders; a second run logs the same."""
     first = simulate(scenario, policy_dirs=dirs, progress=False, layout=layout, max_events=MAX_EVENTS)
-    problems = [f"run: {p}" for p in check_log(first.frame, layout.free)]
+    problems = [f"run: {p}" for p in check_log(first.frame, layout.free, scenario.robots.battery)]
     k = first.kpis
     if k["travel_cells"] == 0:
         problems.append("run: no robot moved")

@@ -113,11 +113,17 @@ def tasks_end_or_open(df: pd.DataFrame) -> list[str]:
     return out[:5]
 
 
-def check_log(df: pd.DataFrame, free: np.ndarray | None = None) -> list[str]:
-    """Every invariant of the CONTRACT, and every event as the event catalogue declares it; empty: the log is sound."""
+def check_log(df: pd.DataFrame, free: np.ndarray | None = None, battery=None) -> list[str]:
+    """Every invariant of the CONTRACT, and every event as the event catalogue declares it; empty: the log is sound.
+
+    With *battery* (the run's ``robots.battery``), energy is conserved too (:mod:`.energy_check`).
+    """
     problems = []
     for check in (check_events, time_order, one_agent_per_cell, no_swaps, slot_bounds, orders_once, stock_conserved,
                   tasks_end_or_open):
         problems += check(df)
     problems += unit_moves(df, free)
+    if battery is not None:
+        from .energy_check import energy_problems
+        problems += energy_problems(df, battery)
     return problems

@@ -152,6 +152,17 @@ CATALOGUE: dict[str, KPI] = _catalogue(
         "full).", NONE, lambda m: m.slotting["fill_spread"]),
     KPI("goals_reached", "goals", "Lifelong mode: goals the robots reached (goals per step = this / steps).",
         HIGHER, lambda m: m.count("goal_reached"), headline=True, views=("sweep", "sweep_table")),
+    KPI("charging_s", "s", "Robot seconds on a charger (charge_start to charge_end); 0 without robots.battery.",
+        NONE, lambda m: float(m.charging.sum())),
+    KPI("charger_utilization", "share", "Share of charger time in use: charging_s over chargers x the window; "
+        "empty without chargers.", NONE,
+        lambda m: float(m.charging.sum() / (m.chargers * m.span)) if m.chargers else math.nan),
+    KPI("charger_wait_s", "s", "Robot seconds queueing for a charger, from charge_request until a charger is "
+        "theirs (charge_assigned).", LOWER,
+        lambda m: float(m.charger_waits.sum())),
+    KPI("battery_empty", "robots", "Robots whose battery ran flat (battery_empty): stranded, out of the run; a "
+        "sane battery policy keeps it 0.", LOWER, lambda m: m.count("battery_empty"),
+        note="A stranded robot holds its cell to the end and its task is lost with it."),
     KPI("robots", "robots", "Robots in the run.", NONE, lambda m: m.robots),
     KPI("sim_time_s", "s", "Simulated time at the end of the run.", NONE, lambda m: m.end),
     KPI("wall_time_s", "s", "Real (compute) time the run took, from the log's metadata: not a warehouse KPI.", NONE,

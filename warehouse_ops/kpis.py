@@ -83,16 +83,21 @@ def robot_seconds_in(df: pd.DataFrame, event: str, warmup_s: float = 0.0) -> flo
 
 def robot_busy_s(df: pd.DataFrame, warmup_s: float = 0.0) -> pd.Series:
     """Seconds each robot spent on tasks (task_assigned to task_done) after the warm-up."""
+    return robot_seconds_between(df, "task_assigned", "task_done", warmup_s)
+
+
+def robot_seconds_between(df: pd.DataFrame, first: str, last: str, warmup_s: float = 0.0) -> pd.Series:
+    """Seconds each robot spent from a *first* row to its next *last* row (or the end), after the warm-up."""
     end = sim_end(df)
     robot = role_mask(df, ROBOT)
-    ev = df[df["event"].isin(["task_assigned", "task_done"]).to_numpy(bool) & robot]
+    ev = df[df["event"].isin([first, last]).to_numpy(bool) & robot]
     busy: dict[str, float] = {}
     for agent, g in ev.groupby("agent", observed=True):
         total, start = 0.0, None
         for t, e in zip(g["t"].to_numpy(), g["event"].to_numpy()):
-            if e == "task_assigned" and start is None:
+            if e == first and start is None:
                 start = t
-            elif e == "task_done" and start is not None:
+            elif e == last and start is not None:
                 total += max(0.0, t - max(start, warmup_s))
                 start = None
         if start is not None:
@@ -203,6 +208,21 @@ class Measured:
     def busy(self) -> pd.Series:
         """Seconds on tasks per robot (:func:`robot_busy_s`)."""
         return robot_busy_s(self.df, self.warmup_s)
+
+    @cached_property
+    def charging(self) -> pd.Series:
+        """Seconds on a charger per robot (charge_start to charge_end)."""
+        return robot_seconds_between(self.df, "charge_start", "charge_end", self.warmup_s)
+
+    @cached_property
+    def charger_waits(self) -> pd.Series:
+        """Seconds queueing for a charger per robot (charge_request to charge_assigned)."""
+        return robot_seconds_between(self.df, "charge_request", "charge_assigned", self.warmup_s)
+
+    @cached_property
+    def chargers(self) -> int:
+        """Chargers in the layout."""
+        return int((self.df["event"] == "charger").sum())
 
     @cached_property
     def separations(self) -> pd.Series:
