@@ -152,8 +152,9 @@ def test_idle_drain_sends_a_parked_robot_to_charge():
 @pytest.mark.parametrize("name", ROUTING.names())
 def test_every_router_drives_the_charger_trips(name, tmp_path_factory):
     case = case_for("routing", name, tmp_path_factory.mktemp("policies"))
-    sets = ("layout.chargers=2", "robots.battery.capacity=60", "robots.battery.per_cell=1",
-            "robots.battery.charge_per_s=5", "robots.battery.low=0.5")
+    capacity = 24 if name == "qtables" else 60  # its scenario (the paper's multi-agent floor) has short trips
+    sets = ("layout.chargers=2", f"robots.battery.capacity={capacity}", "robots.battery.per_cell=1",
+            "robots.battery.charge_per_s=5", "robots.battery.low=0.7")
     sc = case_scenario(case, "routing", name, sets)
     dirs = {"routing": str(case.policy_dir)} if case.policy_dir else {}
     result = simulate(sc, policy_dirs=dirs, progress=False, max_events=2_000_000)

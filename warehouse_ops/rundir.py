@@ -39,5 +39,5 @@ def write_run(scenario, layout, folder: Path, dirs: dict[str, str] | None = None
                 "wall_time_s": result.wall_time_s, "sim_time_s": scenario.duration_s,
                 "robots": scenario.robots.count, "humans": scenario.humans.count}
         write_run_report(folder / "report.html", events, result.kpis, layout.free, meta, scenario.warmup_s,
-                         landmarks(layout))
+                         landmarks(layout), scenario.robots.battery)
     return result

@@ -38,6 +38,10 @@ class RunReportData:
     """robot-human separation (Chebyshev cells) at the start of each near miss in the window"""
     landmarks: dict[str, np.ndarray] = field(default_factory=dict)
     """legend name -> cells (n x 2) of the stations and homes the maps mark (``landmarks.landmarks``)"""
+    availability: pd.DataFrame | None = None
+    """with a battery: robots available (not charging, not stranded) over time (``energy.availability_frame``)"""
+    charge: pd.DataFrame | None = None
+    """with a battery: each robot's state of charge over time (``energy.charge_frame``)"""
     meta: dict = field(default_factory=dict)
     """scenario, seed, routing, slotting, version, sim_time_s, wall_time_s, ... """
     warmup_s: float = 0.0
@@ -151,13 +155,18 @@ def near_miss_separations(events: pd.DataFrame, warmup_s: float = 0.0) -> pd.Ser
 
 def run_report_data(events: pd.DataFrame, kpis: dict, free: np.ndarray, meta: dict,
                     warmup_s: float = 0.0, bin_s: float | None = None,
-                    landmarks: dict[str, np.ndarray] | None = None) -> RunReportData:
-    """Build the run report's data from the events DataFrame, its KPIs, the grid and metadata."""
+                    landmarks: dict[str, np.ndarray] | None = None, battery=None) -> RunReportData:
+    """Build the run report's data from the events DataFrame, its KPIs, the grid and metadata (and the
+    scenario's ``robots.battery``, for the state of charge)."""
     free = np.asarray(free, dtype=bool)
     end = sim_end(events)
     window = max(end - warmup_s, 0.0)
     bin_s = float(bin_s) if bin_s else auto_bin_s(max(window, 1e-9))
     cycle = cycle_times(events, warmup_s)
+    energy = {}
+    if battery is not None:
+        from .energy import availability_frame, charge_frame
+        energy = {"availability": availability_frame(events), "charge": charge_frame(events, battery, end)}
     return RunReportData(
         kpis=kpi_table(kpis),
         throughput=throughput_frame(cycle, bin_edges(warmup_s, end, bin_s)),
@@ -168,6 +177,7 @@ def run_report_data(events: pd.DataFrame, kpis: dict, free: np.ndarray, meta: di
         free=free,
         separations=near_miss_separations(events, warmup_s),
         landmarks=landmarks or {},
+        **energy,
         meta=report_meta(meta, kpis, end, warmup_s),
         warmup_s=float(warmup_s),
         end_s=end,

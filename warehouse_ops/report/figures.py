@@ -139,3 +139,29 @@ def occupancy_figure(data: RunReportData, who: str = "robots") -> go.Figure:
         colorbar=dict(title="s"), hovertemplate="x=%{x}, y=%{y}<br>%{z:.1f} s<extra></extra>",
     ), *landmark_traces(data.landmarks)])
     return map_axes(fig, z.shape, int(min(900, max(300, 90 + 700 * h / max(w, 1)))))
+
+
+def availability_figure(data: RunReportData) -> go.Figure:
+    """Robots available (not charging, not stranded) over simulated time, with those charging and stranded."""
+    df = data.availability
+    div, unit = _time_unit(data.end_s)
+    t = np.append(df["t"].to_numpy(float), data.end_s) / div
+    fig = go.Figure()
+    for column, colour in (("available", "#2ca02c"), ("charging", "#ff7f0e"), ("stranded", "#d62728")):
+        y = np.append(df[column].to_numpy(), df[column].iloc[-1])
+        fig.add_trace(go.Scatter(x=t, y=y, mode="lines", name=column, line_shape="hv", line=dict(color=colour),
+                                 hovertemplate="t=%{x:.1f} " + unit + "<br>%{y} robots<extra>%{fullData.name}</extra>"))
+    return _layout(fig, xaxis_title=f"simulated time [{unit}]", yaxis_title="robots [robots]",
+                   yaxis_rangemode="tozero")
+
+
+def charge_figure(data: RunReportData) -> go.Figure:
+    """Each robot's state of charge over simulated time, one line per robot."""
+    df = data.charge
+    div, unit = _time_unit(data.end_s)
+    fig = go.Figure()
+    for robot, g in df.groupby("robot", sort=False):
+        fig.add_trace(go.Scatter(x=g["t"] / div, y=g["soc"] * 100, mode="lines", name=str(robot),
+                                 hovertemplate="t=%{x:.1f} " + unit + "<br>%{y:.1f}%<extra>%{fullData.name}</extra>"))
+    return _layout(fig, xaxis_title=f"simulated time [{unit}]", yaxis_title="state of charge [%]",
+                   yaxis_range=[0, 100])

@@ -75,16 +75,20 @@ def run_figures(data) -> dict[str, Markup]:
         out["human_occupancy"] = figure_html(figures.occupancy_figure(data, who="humans"))
     if len(data.separations):
         out["separation"] = figure_html(figures.separation_figure(data))
+    if data.charge is not None:
+        out["availability"] = figure_html(figures.availability_figure(data))
+        out["charge"] = figure_html(figures.charge_figure(data))
     return out
 
 
 def write_run_report(path: str | Path, events: pd.DataFrame, kpis: dict, free: np.ndarray,
-                     meta: dict, warmup_s: float = 0.0, landmarks: dict | None = None) -> Path:
+                     meta: dict, warmup_s: float = 0.0, landmarks: dict | None = None, battery=None) -> Path:
     """Build the run report's data and figures, render ``run.html`` and write it atomically.
 
-    *landmarks* (``landmarks.landmarks`` of the layout) are marked on the heatmaps.
+    *landmarks* (``landmarks.landmarks`` of the layout) are marked on the heatmaps; *battery* (the
+    scenario's ``robots.battery``) adds fleet availability and the robots' state of charge.
     """
-    data = run_report_data(events, kpis, free, meta, warmup_s, landmarks=landmarks)
+    data = run_report_data(events, kpis, free, meta, warmup_s, landmarks=landmarks, battery=battery)
     text = render_html("run.html", data=data, meta=data.meta, figures=run_figures(data),
                        kpi_rows=data.kpis.to_dict("records"))
     return write_text(path, text)
