@@ -98,6 +98,17 @@ def test_a_robot_drains_to_low_queues_for_the_taken_charger_charges_to_high_and_
         df.loc[df["event"] == "charge_start", "t"], df.loc[df["event"] == "charge_end", "t"]))), abs=60)
 
 
+def test_a_battery_that_never_runs_low_changes_nothing():
+    """Idle robots wake for their tasks as without a battery, even after making way (regression: they slept on)."""
+    sc = scenario({"capacity": 1e6, "idle_per_s": 1.0}, count=4)
+    sc.update(duration_s=600, humans={"count": 3},
+              orders={"outbound": {"rate_per_hour": 200}, "inbound": {"rate_per_hour": 60}})
+    plain = {**sc, "robots": {k: v for k, v in sc["robots"].items() if k != "battery"}}
+    with_battery, without = run(sc)[1].frame, run(plain)[1].frame
+    assert (with_battery["event"] == "task_assigned").sum() > 20
+    pd.testing.assert_frame_equal(with_battery, without)
+
+
 def test_a_battery_too_small_strands_robots_where_they_stand():
     sc, result = run(scenario({"capacity": 20, "low": 0.5}))
     df = result.frame

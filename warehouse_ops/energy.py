@@ -28,6 +28,30 @@ from .traffic import Traffic
 
 LOADS = {"pick": 1, "receive": 1, "handover": -1, "drop": -1}
 """Events that load (+) or unload (-) a robot by their ``qty``."""
+CHARGE = "charge"
+"""What an idle robot's inbox gets instead of a task when idling takes its battery down to ``low``."""
+
+
+def first_of(env: simpy.Environment, *events: simpy.Event | None) -> simpy.Event:
+    """A plain event that fires when the first of *events* (None: left out) is processed.
+
+    Not a SimPy Condition: a condition inside another one (``until | nudge``
+    as a robot stands by) loses its callbacks when the outer one fires first,
+    and would never fire after that.
+    """
+    first = env.event()
+
+    def fire(_event) -> None:
+        if not first.triggered:
+            first.succeed()
+    for event in events:
+        if event is None:
+            continue
+        if event.callbacks is None:  # processed already
+            fire(event)
+        else:
+            event.callbacks.append(fire)
+    return first
 
 
 class Stranded(Exception):
@@ -159,10 +183,8 @@ class Chargers:
             return free[0], req
         env = self.world.env
         reqs = [self.slots[i].request() for i in order]
-        granted = env.any_of(reqs)
-        empty = robot.battery.alarm(0.0)
-        yield from robot.stand_by(granted if empty is None else granted | empty)
-        if not granted.triggered:
+        yield from robot.stand_by(first_of(env, *reqs, robot.battery.alarm(0.0)))
+        if not any(req.triggered for req in reqs):
             for req in reqs:
                 req.cancel()
             raise Stranded
@@ -174,6 +196,23 @@ class Chargers:
                 else:
                     req.cancel()
         return order[chosen], reqs[chosen]
+
+
+def call_to_charge(robot, get: simpy.Event) -> None:
+    """When idling takes *robot* down to ``low`` before *get* brings a task: off the idle robots, and CHARGE instead.
+
+    The call comes through the inbox, as a task would, so a robot standing by
+    wakes for it exactly as for a task.
+    """
+    alarm = robot.battery.alarm(robot.battery.config.low)
+    if alarm is None:
+        return
+
+    def ring(_event) -> None:
+        if not get.triggered:
+            robot.world.dispatcher.withdraw(robot)
+            robot.inbox.put(CHARGE)
+    alarm.callbacks.append(ring)
 
 
 def wants_charge(robot) -> bool:

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import simpy
 
-from ..energy import Battery, Stranded, recharge, strand, wants_charge
+from ..energy import CHARGE, Battery, Stranded, call_to_charge, recharge, strand, wants_charge
 from ..layout import Cell
 from ..motion import START_HEADING, Motion, face
 from ..tasks import Task
@@ -45,17 +45,14 @@ class Robot:
                 continue
             w.dispatcher.robot_idle(self)
             get = self.inbox.get()
-            if battery is None:
-                yield from self.stand_by(get)
-            else:
-                low = battery.alarm(battery.config.low)
-                yield from self.stand_by(get if low is None else get | low)
-                if not get.triggered:  # it idled down to low: off to charge
-                    w.dispatcher.withdraw(self)
-                    get.cancel()
-                    continue
-                battery.busy()
+            if battery is not None:
+                call_to_charge(self, get)
+            yield from self.stand_by(get)
             task = yield get
+            if task is CHARGE:  # it idled down to low
+                continue
+            if battery is not None:
+                battery.busy()
             yield from self.serve(task)
             if battery is not None:
                 battery.idle()
