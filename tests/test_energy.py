@@ -122,6 +122,21 @@ def test_a_battery_too_small_strands_robots_where_they_stand():
     assert check_log(df, result.layout.free, sc.robots.battery) == []  # flat, but logged as such
 
 
+def test_the_run_report_shows_availability_and_state_of_charge(tmp_path, capsys):
+    from warehouse_ops.report.energy import availability_frame, charge_frame
+    sc, result = run(scenario())
+    avail = availability_frame(result.frame)
+    assert avail["available"].min() == 0 and avail["available"].max() == 2  # both away charging at one point
+    assert (avail["available"] + avail["charging"] + avail["stranded"] == 2).all()
+    soc = charge_frame(result.frame, sc.robots.battery, 200.0)
+    assert soc["soc"].between(0, 1).all() and soc["soc"].min() < sc.robots.battery.low
+    code, _, _ = run_cli(capsys, "run", write(tmp_path, scenario()), "--out", tmp_path / "out")
+    page = (tmp_path / "out" / "report.html").read_text()
+    assert code == 0 and "Fleet availability" in page and "State of charge" in page
+    kpis = yaml.safe_load((tmp_path / "out" / "kpis.json").read_text())
+    assert kpis["battery_empty"] == 0 and kpis["charging_s"] > 0
+
+
 def test_the_checker_finds_energy_that_appears_or_vanishes():
     sc, result = run(scenario())
     df = result.frame.copy()

@@ -254,6 +254,8 @@ def strand(robot) -> None:
     """*robot* ran flat: log ``battery_empty``; it holds its cell, out of the dispatcher's (and a planner's) reach."""
     w = robot.world
     w.dispatcher.withdraw(robot)
+    if robot.release_on_leave is not None and robot.release_on_leave[1] != robot.cell:
+        robot.left_cell()  # it ran flat on its first move off a station cell: that cell goes back
     x, y = robot.cell
     w.log.add(w.env.now, "battery_empty", robot.name, x, y, value=robot.battery.soc())
     hold = getattr(w.router, "hold", None)  # reservation planners: it rests there for good

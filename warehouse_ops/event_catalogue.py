@@ -5,7 +5,14 @@ log fills it in from the agent's ``spawn``). A new event is one entry in
 ``EVENTS``, a new column one in ``LOG_COLUMNS``: ``check_events`` (part of
 ``invariants.check_log``; the event log runs it on every row group in strict
 mode, which the tests turn on) finds events that are not catalogued and
-columns an event fills without declaring them. ``markdown_table`` and
+columns an event fills without declaring them.
+
+Energy (``robots.battery``) is in the log without columns of its own: a
+robot's moves are its ``move`` rows; it is loaded while the ``qty`` of its
+``pick`` and ``receive`` rows exceeds that of its ``handover`` and ``drop``
+rows; it idles outside ``task_assigned`` .. ``task_done`` and charges from
+``charge_start`` to ``charge_end``. With the battery's parameters that is
+enough to recompute its charge (:mod:`warehouse_ops.energy_check`). ``markdown_table`` and
 ``columns_table`` render the reference for the docs.
 """
 from __future__ import annotations
