@@ -9,8 +9,8 @@ from .agents.robots import Robot
 from .catalogue import DISPATCH, ROUTING, SLOTTING
 from .clock import Clock
 from .dispatch import Dispatcher
-from .energy import Chargers, LoadWatch, MeteredTraffic
 from .distances import DistanceMaps
+from .energy import Chargers, LoadWatch, MeteredTraffic
 from .errors import InputError
 from .eventlog import EventLog
 from .layout import Cell, Layout
