@@ -84,7 +84,7 @@ class Battery:
     def moved(self) -> None:
         """A cell entered: its cost; :class:`Stranded` when that empties the battery."""
         self.energy -= self.per_cell_loaded if self.carried > 0 else self.per_cell
-        if self.level() <= 0:
+        if (self.energy if self.since is None else self.level()) <= 0:  # on a task (the hot path): no idle drain
             raise Stranded
 
     def busy(self) -> None:
@@ -116,7 +116,7 @@ class MeteredTraffic(Traffic):
         self.batteries = batteries
 
     def _move(self, agent, cell) -> None:
-        super()._move(agent, cell)
+        Traffic._move(self, agent, cell)  # not super(): this runs once per move
         battery = self.batteries.get(agent)
         if battery is not None:
             battery.moved()
