@@ -146,6 +146,10 @@ class Dispatcher:
         self.idle[robot.name] = robot
         self._assign()
 
+    def withdraw(self, robot) -> None:
+        """An idle robot is not ready after all (off to charge, or stranded): no task goes to it."""
+        self.idle.pop(robot.name, None)
+
     def station_served(self, task: Trip) -> None:
         """A robot finished its visit to *task*'s station: one more may head there."""
         self.heading[task.station.id] -= 1

@@ -5,7 +5,14 @@ log fills it in from the agent's ``spawn``). A new event is one entry in
 ``EVENTS``, a new column one in ``LOG_COLUMNS``: ``check_events`` (part of
 ``invariants.check_log``; the event log runs it on every row group in strict
 mode, which the tests turn on) finds events that are not catalogued and
-columns an event fills without declaring them. ``markdown_table`` and
+columns an event fills without declaring them.
+
+Energy (``robots.battery``) is in the log without columns of its own: a
+robot's moves are its ``move`` rows; it is loaded while the ``qty`` of its
+``pick`` and ``receive`` rows exceeds that of its ``handover`` and ``drop``
+rows; it idles outside ``task_assigned`` .. ``task_done`` and charges from
+``charge_start`` to ``charge_end``. With the battery's parameters that is
+enough to recompute its charge (:mod:`warehouse_ops.energy_check`). ``markdown_table`` and
 ``columns_table`` render the reference for the docs.
 """
 from __future__ import annotations
@@ -44,7 +51,7 @@ LOG_COLUMNS = (
     Column("other", pa.dictionary(pa.int32(), pa.string()), "the agent that held a wanted cell, the human of a "
            "near miss or safety stop, or the rest of a deadlock cycle"),
     Column("value", pa.float64(), "a number some events carry: the separation of a near miss (cells), the "
-           "length of a deadlock cycle, the new heading of a turn (degrees), the due time of an order (s)"),
+           "length of a deadlock cycle, the new heading of a turn (degrees), the due time of an order (s), a robot's state of charge (0..1)"),
     Column("role", pa.dictionary(pa.int8(), pa.string()),
            "the agent's role, `robot` or `human`: given on its `spawn`, filled in on every row of the agent"),
 )
@@ -125,6 +132,17 @@ EVENTS: dict[str, Event] = _catalogue(
     Event("task_done", "A robot finishes its task (a tote trip: one per line, at one instant).",
           AGENT + ("order", "kind")),
     Event("goal_reached", "Lifelong mode: a robot reaches its goal cell.", AGENT),
+    Event("charger", "A battery charger exists at (x, y) (at t = 0).", ("x", "y")),
+    Event("charge_request", "A robot needs a charger (`robots.battery`): it leaves the idle robots; `value` is its "
+          "state of charge (0..1).", AGENT + ("value",)),
+    Event("charge_assigned", "A charger is the robot's (at once if one is free, else when the first comes free); "
+          "it drives there; `value` is its state of charge.", AGENT + ("value",)),
+    Event("charge_start", "A robot starts charging on the charger at (x, y); `value` is its state of charge.",
+          AGENT + ("value",)),
+    Event("charge_end", "A robot is charged (to `robots.battery.high`) and leaves the charger; `value` is its state "
+          "of charge.", AGENT + ("value",)),
+    Event("battery_empty", "A robot's battery ran flat: it holds (x, y) and is out of the run; `value` is its state "
+          "of charge (0, or just below after its last move).", AGENT + ("value",)),
     Event("end", "The end of simulated time."),
 )
 """Every event the simulator logs, by name."""
