@@ -209,11 +209,13 @@ def test_energy_is_conserved_and_a_sane_battery_never_runs_flat(cfg, robots, see
         text = generate_layout_text(cfg)
     except InputError:  # infeasible generator parameters: not this test's subject
         return
+    rows = text.splitlines()
+    reserve = 8 * (len(rows) + len(rows[0]))  # at low: the longest trip and the way to a charger, loaded, twice over
     sc = scenario_from_dict({
         "name": "prop", "seed": seed, "duration_s": 400,
         "layout": {"text": text, "slot_capacity": 8}, "storage": {"skus": 20},
         "robots": {"count": robots, "patience_s": 1.5, "charging": charging,
-                   "battery": {"capacity": 150, "per_cell": 1, "per_cell_loaded": 1.5, "idle_per_s": idle,
+                   "battery": {"capacity": reserve / 0.4, "per_cell": 1, "per_cell_loaded": 1.5, "idle_per_s": idle,
                                "charge_per_s": 3, "low": 0.4, "high": 0.9}},
         "orders": {"outbound": {"rate_per_hour": 300}, "inbound": {"rate_per_hour": 150}},
         "policies": {"routing": routing},
