@@ -17,6 +17,8 @@ BENCHMARKS = (
     ("routing: turn-aware astar (turn_s = 1) vs free turns, medium.yaml", "turning_speed.py"),
     ("routing: dqn decisions for 100 robots at once vs astar", "dqn_speed.py"),
     ("simulation: medium.yaml", "sim_speed.py"),
+    ("simulation: medium.yaml with turning, acceleration, batteries and order batching vs plain",
+     "operations_speed.py"),
     ("pick sequencing vs brute force; line vs order vs wave batching", "sequencing.py"),
     ("simulation vs pogema: medium map, 100 agents", "pogema_speed.py"),
     ("routing on a tight floor: astar-reserve vs astar, common random numbers", "reserve_vs_astar.py"),

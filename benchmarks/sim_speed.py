@@ -28,11 +28,11 @@ MEDIUM = ROOT / "scenarios" / "medium.yaml"
 SCALING_ROBOTS = (25, 50, 100, 150)
 
 
-def moves_per_second(duration_s: float, robots: int = 100) -> dict:
-    """Simulate medium.yaml for *duration_s* and count robot moves per wall second."""
+def moves_per_second(duration_s: float, robots: int = 100, overrides: tuple[str, ...] = ()) -> dict:
+    """Simulate medium.yaml (with *overrides*, ``key=value``) for *duration_s* and count robot moves per wall second."""
     from warehouse_ops.scenario import load_scenario
     from warehouse_ops.simulation import simulate
-    sc = load_scenario(MEDIUM, [f"duration_s={duration_s}", "warmup_s=0", f"robots.count={robots}"])
+    sc = load_scenario(MEDIUM, [f"duration_s={duration_s}", "warmup_s=0", f"robots.count={robots}", *overrides])
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         result = simulate(sc, Path(tmp) / "events.parquet", progress=False)
