@@ -214,7 +214,7 @@ def train_goal(args: GoalArgs, envs: list[GoalNavEnv], progress: bool = False,
             if terminated or truncated:
                 rows.append({"episode": len(rows) + 1, "env": i, "reward": trip["reward"],
                              "loss": float(np.mean(trip["losses"])) if trip["losses"] else float("nan"),
-                             "win": bool(terminated), "steps": e.steps, "epsilon": epsilon,
+                             "win": terminated and info["event"] != "battery_empty", "steps": e.steps, "epsilon": epsilon,
                              "shortest": trip["shortest"], "blocked": trip["blocked"], "walls": trip["walls"],
                              "near_human": trip["near_human"]})
                 next_obs, info = e.reset()

@@ -14,6 +14,18 @@ tick after the move, so that step lasts (and is charged) more ticks. The
 observation has no heading: the policy is heading-blind (docs/simulation.md
 measures what that costs).
 
+With ``robots.battery`` the learner drains a battery, the simulator's own
+:class:`~warehouse_ops.energy.Battery`: ``per_cell`` for every cell it enters
+and ``idle_per_s`` for every second of the world's clock, moving or not (it
+serves no order and carries nothing: in the simulator's terms it has no task,
+as a lifelong robot has none). The env does not charge: each trip starts with
+a full battery, a trip is far shorter than a charge cycle (docs/learning), and
+a learner that reaches 0 is stranded as in the simulator: it holds its cell,
+the trip ends (terminated, ``Rewards.battery_empty``) and the next ``reset``
+starts a fresh world. The training world's other robots (lifelong, where the
+simulator has no batteries) run without one. Its event log is discarded, so
+there is nothing for :mod:`warehouse_ops.energy_check` to read.
+
 An episode is one trip: the learner starts where the previous trip ended (a
 fresh world, from ``reset(seed=...)``, puts it on a random free cell) and gets
 a random goal; pairs (start, goal) in the held-out share (:func:`held_out`)
@@ -30,6 +42,7 @@ import numpy as np
 from gymnasium import spaces
 
 from warehouse_ops.distances import DistanceMaps, components
+from warehouse_ops.energy import Battery, Stranded
 from warehouse_ops.errors import InputError
 from warehouse_ops.eventlog import EventLog
 from warehouse_ops.layout import Cell, Layout
@@ -60,6 +73,8 @@ class Rewards:
     """a move into a cell another robot or a human holds (refused; the robot stays)"""
     human: float = 0.1
     """ending the tick within the protective distance of a human"""
+    battery_empty: float = 25.0
+    """running flat (``robots.battery``): stranded, the trip ends; more than the step costs of a 100-tick trip"""
 
 
 class DiscardLog(EventLog):
@@ -102,10 +117,11 @@ def sample_pairs(cells: list[Cell], holdout: float, n: int, rng: np.random.Gener
 
 
 def training_scenario(scenario: Scenario, robots: int, humans: int, seed: int) -> Scenario:
-    """The scenario as a training world: lifelong astar robots, *humans* on the whole floor, no orders."""
+    """The scenario as a training world: lifelong astar robots (no batteries), *humans* on the whole floor, no orders."""
     data = scenario.model_dump(mode="json", exclude_none=True)
     data.update(seed=seed, warmup_s=0.0)
     data["robots"]["count"] = robots
+    data["robots"].pop("battery", None)  # lifelong traffic: the learner's battery is the env's
     data["humans"].update(count=humans, zones=[])
     data["policies"]["routing"] = "astar"
     orders = data["orders"]
@@ -124,13 +140,16 @@ class GoalNavEnv(gym.Env):
     * observation: :class:`~warehouse_ops.routing.egocentric.EgocentricView` of the learner;
     * actions: ``Discrete(5)``, north, south, west, east, wait (``ACTIONS``);
     * reward per tick: see :class:`Rewards`;
-    * termination: the goal is reached; truncation: after the simulator's step
-      budget for the trip (3 x the shortest distance + 20 ticks), when a policy
-      in ``run`` would hand over to ``astar``.
+    * termination: the goal is reached, or (``robots.battery``) the battery
+      runs flat; truncation: after the simulator's step budget for the trip
+      (3 x the shortest distance + 20 ticks), when a policy in ``run`` would
+      hand over to ``astar``.
 
-    ``info``: ``cell``, ``goal``, ``shortest`` (the trip's BFS length) and,
-    after a step, ``event`` (``"move"``, ``"wait"``, ``"wall"`` or
-    ``"blocked"``) and ``near_human`` (within the protective distance).
+    ``info``: ``cell``, ``goal``, ``shortest`` (the trip's BFS length), with
+    a battery ``soc`` (its state of charge, 0..1) and, after a step,
+    ``event`` (``"move"``, ``"wait"``, ``"wall"``, ``"blocked"`` or
+    ``"battery_empty"``: it ran flat in the step, while turning, at its move
+    or standing) and ``near_human`` (within the protective distance).
     """
 
     metadata = {"render_modes": ["ansi", "rgb_array"], "render_fps": 4}
@@ -152,6 +171,9 @@ class GoalNavEnv(gym.Env):
         self.step_s = 1.0 / scenario.robots.speed
         self.turn_s = scenario.robots.turn_s
         self.heading = quarter_of(START_HEADING)
+        self.battery: Battery | None = None
+        """the learner's, this trip (``robots.battery``)"""
+        self.stranded = False
         self.observation_space = spaces.Box(-1.0, 1.0, shape=(spec.size,), dtype=np.float32)
         self.action_space = spaces.Discrete(len(ACTIONS))
         self.world: World | None = None
@@ -192,21 +214,32 @@ class GoalNavEnv(gym.Env):
         return self.view.observe([Ask(LEARNER, self.cell, self.goal)], t.holder, t.humans)[0]
 
     def _info(self) -> dict:
-        return {"cell": self.cell, "goal": self.goal, "shortest": self.shortest}
+        info = {"cell": self.cell, "goal": self.goal, "shortest": self.shortest}
+        if self.battery is not None:
+            info["soc"] = self.battery.soc()
+        return info
+
+    def _flat(self) -> bool:
+        """Whether the learner's battery is empty now."""
+        return self.battery is not None and self.battery.level() <= 0
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        """Start a trip from the learner's cell; with *seed*, in a fresh world.
+        """Start a trip from the learner's cell (a full battery); with *seed*, or after running flat, in a fresh world.
 
         ``options["goal"]`` sets the goal; ``options["start"]`` the learner's
         cell, in a fresh world only (with *seed*, or at the first reset).
         """
         super().reset(seed=seed)
         options = options or {}
-        fresh = seed is not None or self.world is None
+        fresh = seed is not None or self.world is None or self.stranded
         if "start" in options and not fresh:
             raise ValueError("options['start'] needs a fresh world: reset with a seed")
         if fresh:
             self._new_world(tuple(options["start"]) if "start" in options else None)
+            self.stranded = False
+        battery = self.scenario.robots.battery
+        if battery is not None:
+            self.battery = Battery(battery, self.world.env)
         goal = options.get("goal")
         if goal is not None:
             goal = tuple(goal)
@@ -231,23 +264,37 @@ class GoalNavEnv(gym.Env):
         if int(action) != WAIT:
             dx, dy = MOVES[int(action)]
             nxt = (cell[0] + dx, cell[1] + dy)
-            if not self.layout.is_free(nxt):
-                event = "wall"
-            else:
-                self._turn(HEADINGS[(dx, dy)] // 90)
-                event = "move" if w.traffic.step(LEARNER, nxt) else "blocked"
+            event = "wall" if not self.layout.is_free(nxt) else self._drive(nxt, HEADINGS[(dx, dy)] // 90)
         ticks = math.ceil((w.env.now - start + self.step_s) / self.step_s - 1e-9)  # the turn, then the move's tick
         w.env.run(until=start + ticks * self.step_s)
+        if self._flat():
+            event = "battery_empty"
         self.steps += 1
         x, y = self.cell
         near = w.traffic.nearest_human((x, y)) is not None
         reward = rw.progress * (before - int(dmap[y, x])) - rw.step * ticks - rw.wall * (event == "wall") \
-            - rw.blocked * (event == "blocked") - rw.human * near
-        terminated = (x, y) == self.goal
-        reward += rw.goal * terminated
+            - rw.blocked * (event == "blocked") - rw.human * near - rw.battery_empty * (event == "battery_empty")
+        self.stranded = event == "battery_empty"
+        reached = (x, y) == self.goal and not self.stranded
+        terminated = reached or self.stranded
+        reward += rw.goal * reached
         truncated = not terminated and self.steps >= self.budget
         info = self._info() | {"event": event, "near_human": near}
         return self.observation(), float(reward), terminated, truncated, info
+
+    def _drive(self, nxt: Cell, heading: int) -> str:
+        """Turn to *heading*, then move into the free neighbour *nxt* (metered, with a battery): the event."""
+        self._turn(heading)
+        if self._flat():
+            return "battery_empty"  # ran flat while turning: it stays
+        if not self.world.traffic.step(LEARNER, nxt):
+            return "blocked"
+        if self.battery is not None:
+            try:
+                self.battery.moved()
+            except Stranded:
+                return "battery_empty"
+        return "move"
 
     def _turn(self, heading: int) -> None:
         """Turn the learner on the spot to *heading* (0..3), the world running ``turn_s`` per 90 degrees."""

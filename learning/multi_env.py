@@ -5,6 +5,16 @@
 processes, the same :class:`~warehouse_ops.traffic.Traffic` cell holding)
 and lets the agents steer the robots one tick (one robot step,
 ``1 / robots.speed`` s) at a time, in place of the robots' own processes.
+
+With ``robots.battery`` each robot drains a battery, the simulator's own
+:class:`~warehouse_ops.energy.Battery`: ``per_cell`` for every cell it enters
+and ``idle_per_s`` for every second, moving or not (the robots serve no order
+and carry nothing: in the simulator's terms they have no task). The env does
+not charge: a battery starts full with each episode, an episode is far
+shorter than a charge cycle (docs/learning), and a robot that reaches 0 is
+stranded as in the simulator (``battery_empty`` in the log at the instant,
+its cell held for the rest of the episode). The event log (``world.log``)
+then passes :func:`warehouse_ops.energy_check.energy_problems`.
 """
 from __future__ import annotations
 
@@ -17,6 +27,7 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
+from warehouse_ops.energy import Battery, Stranded
 from warehouse_ops.eventlog import EventLog
 from warehouse_ops.layout import Cell, Layout
 from warehouse_ops.lifelong import lifelong_cells
@@ -45,6 +56,8 @@ class Rewards:
     """times the cells gained towards the goal by a move (+1 nearer, -1 farther): shaping towards the goal"""
     near_miss: float = 0.0
     """a move that brings the robot within one cell of a human"""
+    battery_empty: float = -10.0
+    """running flat (``robots.battery``): stranded where it stands, its episode ends"""
 
 
 class MultiRobotEnv(ParallelEnv):
@@ -71,6 +84,13 @@ class MultiRobotEnv(ParallelEnv):
       event ``turn``, the step cost each tick, its actions meanwhile
       ignored), then the move is tried, as a stepwise robot in the
       simulator spends its turn and its move; the view has no heading.
+    * Batteries (``robots.battery``): a robot whose charge reaches 0 in a tick
+      (at its move, or standing until the next tick) is stranded: event
+      ``battery_empty``, terminated, the step cost, its move's progress and
+      ``Rewards.battery_empty`` (a goal it entered then does not count); it
+      holds its cell, and no random goal is drawn on it. The world's clock
+      then stands at each tick (without a battery, as before, at the last
+      human event), so idle drain and the log run on tick time.
     * Every robot still driving is truncated after ``max_steps`` ticks
       (default: the simulator's step budget for the longest first trip, 3 x
       its shortest distance + 20).
@@ -79,8 +99,9 @@ class MultiRobotEnv(ParallelEnv):
 
     :meth:`observe`, :meth:`act` and :meth:`advance` are the pieces of
     :meth:`step`, for learners that act in turn (Algorithm 3).
-    ``info``: ``cell``, ``goal``, ``distance`` (to the goal) and after a move
-    ``event`` (``move``, ``wait``, ``turn``, ``goal`` (the end of a trip) or a
+    ``info``: ``cell``, ``goal``, ``distance`` (to the goal), with a battery
+    ``soc`` (its state of charge, 0..1), and after a move ``event`` (``move``,
+    ``wait``, ``turn``, ``goal`` (the end of a trip), ``battery_empty`` or a
     collision: ``obstacle``, ``robot``, ``human``) and ``near_miss``.
     """
 
@@ -92,9 +113,12 @@ class MultiRobotEnv(ParallelEnv):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
         if scenario.robots.count < 1:
             raise ValueError(f"{scenario.source}: key robots.count: the multi-robot env needs at least one robot")
+        self.battery = scenario.robots.battery
+        """``robots.battery``: the env's robots drain it (the World runs without: no charging)"""
         self.scenario = scenario.model_copy(update={
             "policies": scenario.policies.model_copy(update={"routing": "astar", "slotting": "emptiest"}),
-            "safety": scenario.safety.model_copy(update={"stop": False})})
+            "safety": scenario.safety.model_copy(update={"stop": False}),
+            "robots": scenario.robots.model_copy(update={"battery": None})})
         self.layout = layout or build_layout(scenario)
         self.rewards = rewards or Rewards()
         self.render_mode = render_mode
@@ -184,6 +208,8 @@ class MultiRobotEnv(ParallelEnv):
         self.step_s = 1.0 / self.scenario.robots.speed
         self.heading = dict.fromkeys(self.agents, quarter_of(START_HEADING))
         self._turning: dict[str, tuple[int, Cell]] = {}
+        self.batteries = {a: Battery(self.battery, world.env) for a in self.agents} if self.battery else {}
+        self.stranded: set[str] = set()
         self._settle(0.0)
         self._frames: dict[str, int] = {}
         self._was_near = {a: self._is_near(a) for a in self.agents}
@@ -196,6 +222,8 @@ class MultiRobotEnv(ParallelEnv):
         env = self.world.env
         while env.peek() <= until:
             env.step()
+        if self.batteries and env.now < until:
+            env.run(until=until)  # the clock at the tick: idle drain and the log run on tick time
         self._near = local_view.near_cells(self.world.traffic.holder, self.world.traffic.humans)
 
     def _is_near(self, agent: str) -> bool:
@@ -203,7 +231,10 @@ class MultiRobotEnv(ParallelEnv):
 
     def _info(self, agent: str, **extra) -> dict:
         cell, goal = self.world.traffic.position[agent], self.goal[agent]
-        return {"cell": cell, "goal": goal, "distance": self.world.distances.distance(cell, goal), **extra}
+        info = {"cell": cell, "goal": goal, "distance": self.world.distances.distance(cell, goal), **extra}
+        if self.batteries:
+            info["soc"] = self.batteries[agent].soc()
+        return info
 
     def observe(self, agent: str) -> np.int64:
         """*agent*'s local view now (the orientation is kept to read its next action in)."""
@@ -243,11 +274,39 @@ class MultiRobotEnv(ParallelEnv):
             self.near_misses[agent] += 1
         self._was_near[agent] = self._is_near(agent)
         self._moves[agent] += event in ("move", "goal")
+        if self.batteries and self._runs_flat(agent, event in ("move", "goal")):
+            event = "battery_empty"
+            reward += r.battery_empty
         if event == "goal":
             reward += r.goal
             self._trip_done(agent)
         info = self._info(agent, event=event, near_miss=near_miss)
-        return reward, event == "goal" and self.tasks == "fixed", info
+        return reward, event == "battery_empty" or (event == "goal" and self.tasks == "fixed"), info
+
+    def _runs_flat(self, agent: str, moved: bool) -> bool:
+        """Meter *agent*'s move (if it *moved*); True if its battery reaches 0 by the next tick (stranded).
+
+        ``battery_empty`` is logged at the instant: now, at the move, or by
+        the battery's alarm while it stands.
+        """
+        battery = self.batteries[agent]
+        try:
+            if moved:
+                battery.moved()
+        except Stranded:
+            self._strand(agent)
+            return True
+        if battery.seconds_to(0.0) > self.step_s:
+            return False
+        battery.alarm(0.0).callbacks.append(lambda _event: self._strand(agent))
+        self.stranded.add(agent)
+        return True
+
+    def _strand(self, agent: str) -> None:
+        """*agent* ran flat: log ``battery_empty`` where it stands (it holds the cell)."""
+        x, y = self.world.traffic.position[agent]
+        self.world.log.add(self.world.env.now, "battery_empty", agent, x, y, value=self.batteries[agent].soc())
+        self.stranded.add(agent)
 
     def _turned(self, agent: str, cell: Cell, nxt: Cell) -> Cell | None:
         """The cell *agent* tries to move into this tick (its own: a wait), or None while it turns.
@@ -280,6 +339,7 @@ class MultiRobotEnv(ParallelEnv):
         if self.tasks == "random":
             cell = self.world.traffic.position[agent]
             others = {g for a, g in self.goal.items() if a != agent}
+            others |= {self.world.traffic.position[a] for a in self.stranded}
             self.goal[agent] = self._draw_goal(self.world, cell, others)
             self._moves[agent] = 0
             self._trip_length[agent] = self.world.distances.distance(cell, self.goal[agent])

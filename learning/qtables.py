@@ -142,10 +142,11 @@ def run_episode(env: MultiRobotEnv, tables: list[QTable], seed: int | None = Non
                     action = greedy(table.q.get(state), rng)
                 epsilons[i] = max(args.end_e, epsilons[i] * args.epsilon_decay)
             r, terminated, info = env.act(agent, action)
-            arrived = info["event"] == "goal"  # the end of a trip: the target is r alone
+            arrived = info["event"] == "goal"
             if learn is not None:
                 row = table.add(state)
-                next_row = None if arrived else table.q.get(int(env.observe(agent)), np.zeros(local_view.N_ACTIONS))
+                final = arrived or info["event"] == "battery_empty"  # the end of a trip: the target is r alone
+                next_row = None if final else table.q.get(int(env.observe(agent)), np.zeros(local_view.N_ACTIONS))
                 tds.append(q_update(row, action, r, next_row, alpha, args.gamma))
                 table.count(state, action, alpha)
             reward[agent] += r

@@ -1,4 +1,4 @@
-"""The multi-robot PettingZoo env and the local view it observes: API, symmetries, a tick as a timeline."""
+"""The multi-robot PettingZoo env and the local view it observes: API, symmetries, a tick as a timeline, batteries."""
 from __future__ import annotations
 
 import numpy as np
@@ -7,9 +7,13 @@ from pettingzoo.test import parallel_api_test
 
 from learning.multi_env import MultiRobotEnv
 from tests.helpers import inline_scenario
+from warehouse_ops.energy_check import charge_levels, energy_problems
+from warehouse_ops.eventlog import to_frame
+from warehouse_ops.invariants import check_log
 from warehouse_ops.layout import NEIGHBOURS
 from warehouse_ops.routing import local_view
 from warehouse_ops.scenario import load_scenario
+from warehouse_ops.sections import BatteryConfig
 
 PAPER = "scenarios/paper/multi_agent.yaml"
 
@@ -119,3 +123,83 @@ def test_fixed_tasks_need_a_station_per_robot():
     with pytest.raises(ValueError, match="outbound station per robot"):
         MultiRobotEnv(sc, tasks="fixed")
 
+
+
+# batteries (robots.battery): drained as in the simulator, never charged
+
+def battery(**extra) -> dict:
+    return {"capacity": 10, "per_cell": 1, "idle_per_s": 0.5, "charge_per_s": 1, **extra}
+
+
+def test_a_battery_drains_per_cell_and_per_second_as_the_simulator_and_its_checker_count():
+    sc = inline_scenario(CORRIDOR, robots={"count": 1, "battery": battery()}, humans={"count": 0})
+    env = MultiRobotEnv(sc, max_steps=20)
+    _, info = env.reset(seed=0)
+    assert info["robot-0"]["soc"] == 1.0
+    socs, moves = [], 0
+    for target in [(1, 0), None, (2, 0), (3, 0)]:  # a move, a wait, two moves
+        now = env.world.env.now  # the tick's start: the robot acts then
+        action = local_view.WAIT if target is None else action_to(env, "robot-0", target)
+        _, _, _, _, info = env.step({"robot-0": action})
+        moves += info["robot-0"]["event"] == "move"
+        socs.append((info["robot-0"]["event"], info["robot-0"]["soc"], (10 - 1 * moves - 0.5 * now) / 10))
+    assert [(e, round(s, 9)) for e, s, _ in socs] == [("move", 0.9), ("wait", 0.85), ("move", 0.7), ("move", 0.55)]
+    assert all(abs(s - formula) < 1e-12 for _, s, formula in socs)  # capacity - per_cell x moves - idle x seconds
+    df = to_frame(env.world.log.table())
+    assert list(df["t"]) == [0.0, 0.0, 2.0, 3.0]  # spawn, then the moves at their ticks: the clock runs on tick time
+    levels = charge_levels(df, env.battery)
+    assert levels["energy"].iloc[-1] == pytest.approx(10 * socs[-1][1])  # the energy checker agrees
+    assert check_log(df, env.layout.free, env.battery) == []
+
+
+@pytest.mark.parametrize("cap, idle, acts, when, cell", [
+    (3, 0.0, "move", 2.0, (3, 0)),   # the third move empties it: stranded where it entered
+    (2.5, 1.0, "wait", 2.5, (0, 0)),  # standing: the idle drain reaches 0 at 2.5 s, within the third tick
+])
+def test_a_flat_battery_strands_the_robot_it_holds_its_cell_and_its_episode_ends(cap, idle, acts, when, cell):
+    sc = inline_scenario(CORRIDOR, robots={"count": 1, "battery": battery(capacity=cap, idle_per_s=idle)},
+                         humans={"count": 0})
+    env = MultiRobotEnv(sc, max_steps=20)
+    env.reset(seed=0)
+    events = []
+    for x in range(1, 7):
+        action = action_to(env, "robot-0", (x, 0)) if acts == "move" else local_view.WAIT
+        _, rew, term, trunc, info = env.step({"robot-0": action})
+        events.append(info["robot-0"]["event"])
+        if not env.agents:
+            break
+    r = env.rewards
+    assert events == [acts] * 2 + ["battery_empty"] and term == {"robot-0": True} and trunc == {"robot-0": False}
+    assert rew["robot-0"] == pytest.approx(r.step + r.battery_empty + (r.progress if acts == "move" else 0))
+    assert env.world.traffic.holder[cell] == "robot-0" and env.stranded == {"robot-0"}
+    df = to_frame(env.world.log.table())
+    empty = df[df["event"] == "battery_empty"]
+    assert list(zip(empty["t"], empty["x"], empty["y"])) == [(when, *cell)]
+    assert empty["value"].iloc[0] == pytest.approx(0.0, abs=1e-12)
+    assert check_log(df, env.layout.free, env.battery) == []
+
+
+def test_random_tasks_with_batteries_pass_the_api_test_and_their_logs_conserve_energy():
+    small = load_scenario("scenarios/demo.yaml", ["robots.count=4", "humans.count=2"])
+    flat = small.model_copy(update={"robots": small.robots.model_copy(update={
+        "battery": BatteryConfig(capacity=40, per_cell=1, idle_per_s=0.2, charge_per_s=1)})})
+    env = MultiRobotEnv(flat, max_steps=60)
+    parallel_api_test(env, num_cycles=300)
+    rng = np.random.default_rng(5)
+    env.reset(seed=5)
+    while env.agents:
+        env.step({a: int(rng.integers(local_view.N_ACTIONS)) for a in env.agents})
+    df = to_frame(env.world.log.table())
+    stranded = df.loc[df["event"] == "battery_empty", "agent"].astype(str)
+    assert len(stranded) >= 1 and set(stranded) == env.stranded
+    assert check_log(df, env.layout.free, env.battery) == []
+    assert energy_problems(df, env.battery) == []
+
+
+def test_without_a_battery_nothing_drains_and_the_clock_stays_as_before():
+    sc = inline_scenario(CORRIDOR, robots={"count": 1}, humans={"count": 0})
+    env = MultiRobotEnv(sc, max_steps=20)
+    _, info = env.reset(seed=0)
+    _, _, _, _, info = env.step({"robot-0": action_to(env, "robot-0", (1, 0))})
+    assert "soc" not in info["robot-0"] and env.batteries == {}
+    assert env.world.env.now == 0.0  # the clock stands at the last human event (none here), as before

@@ -29,6 +29,7 @@ from warehouse_ops.routing.egocentric import ACTIONS, EgocentricView, ViewSpec
 from warehouse_ops.routing.learned import DqnRouter
 from warehouse_ops.routing.stepwise import Ask, StepwiseRouter
 from warehouse_ops.scenario import load_scenario
+from warehouse_ops.sections import BatteryConfig
 from warehouse_ops.simulation import build_layout, simulate
 
 N, S, W, E, WAIT = range(5)
@@ -130,6 +131,7 @@ def test_reward_table_timeline(tiny):
     for a in (WAIT, N, S, E, S, E, N, E):
         _, reward, terminated, truncated, info = env.step(a)
         log.append((ACTIONS[a], round(reward, 3), terminated, info["cell"], info["event"], info["near_human"]))
+        assert "soc" not in info  # no battery: nothing drains
     assert log == [
         ("wait", -0.35, False, (1, 3), "wait", True),      # step cost; human-9 is within 1 cell
         ("north", -0.5, False, (1, 2), "move", False),     # one cell farther: -0.25 progress, -0.25 step
@@ -159,6 +161,58 @@ def test_a_turn_costs_the_learner_its_ticks_as_in_the_simulator(tiny):
         ("east", -0.5, (2, 3), 9.0),     # a quarter turn (1.5 s) and the move: 3 ticks
         ("east", 0.0, (3, 3), 10.0),     # straight on: one tick
     ]
+
+
+def with_battery(scenario, **robots):
+    """*scenario* with a battery (no chargers: the training env drains it only) and *robots* settings."""
+    battery = {"capacity": 100, "per_cell": 2, "idle_per_s": 0.5, "charge_per_s": 1, **robots.pop("battery", {})}
+    return scenario.model_copy(update={"robots": scenario.robots.model_copy(
+        update={"battery": BatteryConfig(**battery), **robots})})
+
+
+def test_goal_env_with_a_battery_passes_the_checker(tiny, recwarn):
+    _, scenario, layout = tiny
+    env = gym.make(GOAL_ENV_ID, scenario=with_battery(scenario, battery={"capacity": 20}), layout=layout, robots=1,
+                   humans=1)
+    check_env(env.unwrapped)
+    assert [str(w.message) for w in recwarn] == []
+
+
+def test_the_learners_charge_is_the_simulators_formula_turns_and_waits_drain_by_the_second(tiny):
+    _, scenario, layout = tiny
+    env = GoalNavEnv(with_battery(scenario, turn_s=1.5), layout, robots=0, humans=0)
+    _, info = env.reset(seed=1, options={"start": (1, 3), "goal": (4, 3)})
+    assert info["soc"] == 1.0
+    log, moves = [], 0
+    for a in (WAIT, N, S, E, W):
+        _, _, _, _, info = env.step(a)
+        moves += info["event"] == "move"
+        formula = (100 - 2 * moves - 0.5 * env.world.env.now) / 100  # capacity - per_cell x cells - idle x seconds
+        log.append((info["event"], env.world.env.now, round(info["soc"], 9)))
+        assert info["soc"] == pytest.approx(formula, abs=1e-12)
+    assert log == [("wait", 1.0, 0.995), ("move", 2.0, 0.97), ("move", 6.0, 0.93), ("move", 9.0, 0.895),
+                   ("move", 13.0, 0.855)]
+    env.reset()  # the next trip starts full, in the same world
+    assert env._info()["soc"] == 1.0 and env.world.env.now == 13.0
+
+
+@pytest.mark.parametrize("battery, actions, cell", [
+    ({"capacity": 6, "idle_per_s": 0.0}, (N, S, E), (2, 3)),  # the third move empties it where it enters
+    ({"capacity": 2.5, "per_cell": 0, "idle_per_s": 1.0}, (WAIT, WAIT, WAIT), (1, 3)),  # standing, in the third tick
+])
+def test_a_flat_battery_strands_the_learner_where_it_stands_and_ends_its_world(tiny, battery, actions, cell):
+    _, scenario, layout = tiny
+    env = GoalNavEnv(with_battery(scenario, battery=battery), layout, robots=0, humans=0)
+    env.reset(seed=1, options={"start": (1, 3), "goal": (4, 3)})
+    for a in actions:
+        _, reward, terminated, truncated, info = env.step(a)
+    assert (info["event"], terminated, truncated, info["cell"]) == ("battery_empty", True, False, cell)
+    assert info["soc"] <= 0 and env.world.traffic.holder[cell] == LEARNER
+    progress = env.rewards.progress if actions[-1] == E else 0.0
+    assert reward == pytest.approx(progress - env.rewards.step - env.rewards.battery_empty)
+    world = env.world
+    _, info = env.reset()  # no seed: a fresh world all the same, the learner on a new cell, full
+    assert env.world is not world and info["soc"] == 1.0 and env.world.env.now == 0.0
 
 
 def test_held_out_pairs_are_a_fixed_share_never_drawn_in_training(tiny):
