@@ -74,7 +74,7 @@ class Rewards:
     human: float = 0.1
     """ending the tick within the protective distance of a human"""
     battery_empty: float = 25.0
-    """running flat (``robots.battery``): stranded, the trip ends; more than the step costs of a 100-tick trip"""
+    """running flat (``robots.battery``): stranded, the trip ends; the step costs of a 100-tick trip"""
 
 
 class DiscardLog(EventLog):

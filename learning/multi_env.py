@@ -290,13 +290,13 @@ class MultiRobotEnv(ParallelEnv):
         the battery's alarm while it stands.
         """
         battery = self.batteries[agent]
-        try:
-            if moved:
+        if moved:
+            try:
                 battery.moved()
-        except Stranded:
-            self._strand(agent)
-            return True
-        if battery.seconds_to(0.0) > self.step_s:
+            except Stranded:
+                self._strand(agent)
+                return True
+        if battery.level() > self.battery.idle_per_s * self.step_s:  # it lasts the tick standing (the hot path)
             return False
         battery.alarm(0.0).callbacks.append(lambda _event: self._strand(agent))
         self.stranded.add(agent)
