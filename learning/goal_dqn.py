@@ -214,9 +214,9 @@ def train_goal(args: GoalArgs, envs: list[GoalNavEnv], progress: bool = False,
             if terminated or truncated:
                 rows.append({"episode": len(rows) + 1, "env": i, "reward": trip["reward"],
                              "loss": float(np.mean(trip["losses"])) if trip["losses"] else float("nan"),
-                             "win": terminated and info["event"] != "battery_empty", "steps": e.steps, "epsilon": epsilon,
-                             "shortest": trip["shortest"], "blocked": trip["blocked"], "walls": trip["walls"],
-                             "near_human": trip["near_human"]})
+                             "win": terminated and info["event"] != "battery_empty", "steps": e.steps,
+                             "epsilon": epsilon, "shortest": trip["shortest"], "blocked": trip["blocked"],
+                             "walls": trip["walls"], "near_human": trip["near_human"]})
                 next_obs, info = e.reset()
                 trips[i] = _new_trip(info)
             obs[i] = next_obs

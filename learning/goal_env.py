@@ -117,7 +117,7 @@ def sample_pairs(cells: list[Cell], holdout: float, n: int, rng: np.random.Gener
 
 
 def training_scenario(scenario: Scenario, robots: int, humans: int, seed: int) -> Scenario:
-    """The scenario as a training world: lifelong astar robots (no batteries), *humans* on the whole floor, no orders."""
+    """The scenario as a training world: lifelong astar robots (batteries off), *humans* on the floor, no orders."""
     data = scenario.model_dump(mode="json", exclude_none=True)
     data.update(seed=seed, warmup_s=0.0)
     data["robots"]["count"] = robots
