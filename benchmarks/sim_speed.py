@@ -34,13 +34,14 @@ def moves_per_second(duration_s: float, robots: int = 100, overrides: tuple[str,
     from warehouse_ops.simulation import simulate
     sc = load_scenario(MEDIUM, [f"duration_s={duration_s}", "warmup_s=0", f"robots.count={robots}", *overrides])
     with tempfile.TemporaryDirectory() as tmp:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         result = simulate(sc, Path(tmp) / "events.parquet", progress=False)
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     moves = result.kpis["travel_cells"]
     agent_moves = int((result.frame["event"] == "move").sum())  # robots and humans
     return {"robot_moves": moves, "agent_moves": agent_moves, "wall_s": wall, "moves_per_s": moves / wall,
             "run_s": result.run_s, "run_moves_per_s": moves / result.run_s,
+            "cpu_moves_per_s": moves / cpu, "run_cpu_moves_per_s": moves / result.run_cpu_s,
             "run_agent_moves_per_s": agent_moves / result.run_s,
             "events": result.kpis["events"], "events_per_s": result.kpis["events"] / wall,
             "sim_s_per_wall_s": duration_s / wall}

@@ -115,3 +115,11 @@ def test_reserve_holds_the_cell_for_the_turn_ticks_and_the_robot_keeps_to_the_pl
     turns = [(pytest.approx(float(r.t)), (int(r.x), int(r.y))) for r in trip[trip["event"] == "turn"].itertuples()]
     assert moves[:len(expected_moves)] == expected_moves
     assert turns[:2] == expected_turns
+
+
+def test_numba_loads_only_when_turns_cost_time():
+    import subprocess
+    import sys
+    code = ("import sys; from warehouse_ops.routing import astar, reserve, timed; "
+            "assert 'numba' not in sys.modules, 'a run with free turns must not pay numba import'")
+    assert subprocess.run([sys.executable, "-c", code], capture_output=True).returncode == 0

@@ -128,6 +128,7 @@ class LoadWatch:
     def __init__(self, log, batteries: dict[str, Battery]):
         self.log = log
         self.batteries = batteries
+        self.move = log.move  # the hot path (a row per step) skips __getattr__
 
     def add(self, t, event, agent=None, x=None, y=None, order=None, slot=None, qty=None, sku=None, kind=None,
             other=None, value=None, role=None) -> None:

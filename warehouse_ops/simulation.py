@@ -45,6 +45,7 @@ class RunResult:
     events_path: Path | None
     frame: pd.DataFrame
     run_s: float = 0.0  # wall seconds of the kernel run alone (no set-up, no KPIs)
+    run_cpu_s: float = 0.0  # CPU seconds of this process in the kernel run (what a busy machine does not inflate)
 
     def events(self) -> pd.DataFrame:
         """The event log as a DataFrame (read once, when the run ended)."""
@@ -94,9 +95,9 @@ def simulate(scenario: Scenario, events_path: str | Path | None = None,
         raise InputError(f"{scenario.source}: {err}") from None
     if progress is not False:
         world.env.process(_progress(world, scenario.duration_s, f"simulating {scenario.name}"))
-    kernel_started = time.perf_counter()
+    kernel_started, kernel_cpu = time.perf_counter(), time.process_time()
     run_until(world.env, scenario.duration_s, max_events)
-    run_s = time.perf_counter() - kernel_started
+    run_s, run_cpu_s = time.perf_counter() - kernel_started, time.process_time() - kernel_cpu
     log.add(scenario.duration_s, "end")
     wall = time.perf_counter() - started
     log.metadata["wall_time_s"] = repr(wall)
@@ -104,7 +105,7 @@ def simulate(scenario: Scenario, events_path: str | Path | None = None,
     log.close()
     frame = read_events(events_path) if events_path else to_frame(log.table())
     kpis = compute_kpis(frame, scenario.warmup_s, wall)
-    return RunResult(layout, world, kpis, wall, Path(events_path) if events_path else None, frame, run_s)
+    return RunResult(layout, world, kpis, wall, Path(events_path) if events_path else None, frame, run_s, run_cpu_s)
 
 
 def kpis_from_log(path: str | Path, warmup_s: float = 0.0) -> dict:

@@ -11,7 +11,7 @@ instead, chosen once per trip, so the plain loop stays as fast as it was.
 from __future__ import annotations
 
 from ..layout import Cell
-from ..motion import Motion, face, straight_run
+from ..motion import HEADINGS, Motion, face, straight_run
 from .base import Router
 
 
@@ -78,9 +78,11 @@ def drive_in_motion(robot, goal: Cell, plan, until, motion: Motion):
             continue
         nxt = path[i]
         if not run:  # at rest: face the next cell, then plan the run's speed profile
-            yield from face(robot, nxt, motion)
-            if until is not None and until.triggered:
-                return
+            cell = position[name]
+            if HEADINGS[nxt[0] - cell[0], nxt[1] - cell[1]] != robot.heading:
+                yield from face(robot, nxt, motion)
+                if until is not None and until.triggered:
+                    return
             run = run_from_rest(motion, path, i)
         if traffic.step(name, nxt):
             moved = True
