@@ -4,8 +4,9 @@ The same warehouse-task queries (random free starts and start headings,
 goals from the slot access and station cells) are answered by one
 ``astar`` router with free turns (its exact-BFS path descent) and by one
 that plans over (cell, heading) states with ``robots.turn_s = 1``; the two
-alternate query by query, after a warm-up that fills both distance caches,
-so only the search is timed. Every turn-aware path is checked: valid, and
+alternate query by query, after a warm-up that fills both distance caches
+and loads the compiled search (numba: about 0.5 s once per process from its
+disk cache, 2 s to compile in a fresh checkout), so only the search is timed. Every turn-aware path is checked: valid, and
 no dearer (in travel time) than the fewest-cells path.
 Half the queries avoid a cell (a re-plan around a blocker).
 
@@ -67,6 +68,7 @@ def main(argv=None) -> dict:
     qs = queries(layout, plain.distances, n, np.random.default_rng(7))
     for s, g, _, _ in qs:
         plain.distances.to(g)  # warm: BFS maps outside the timed loop
+    turning.plan(*qs[0][:2], heading=qs[0][2])  # and the compiled search loaded
     t_plain = t_turn = 0.0
     saved = 0.0
     clock = time.perf_counter
@@ -89,7 +91,7 @@ def main(argv=None) -> dict:
           flush=True)
     print_figure("astar queries/s, turn_s = 0 (BFS descent)", qps_plain, "q/s")
     print_figure("astar queries/s, turn_s = 1 (cell, heading) A*", qps_turn, "q/s",
-                 f"{fmt(qps_plain / qps_turn)}x slower")
+                 f"{fmt(qps_turn / qps_plain)}x the free-turn rate")
     print_figure("travel time saved per query by planning turns", saved / n, "s")
     return {"qps_plain": qps_plain, "qps_turning": qps_turn, "saved_s": saved / n}
 
