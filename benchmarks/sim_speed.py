@@ -9,6 +9,10 @@ Figures:
   (1 simulated hour each): whether the cost per move stays flat as robots grow;
 * peak memory (RSS) of a whole ``warehouse-ops run`` of the full 8-hour shift
   with 100 robots, KPIs and report included, measured in a child process.
+
+Each runs the plain model: ``robots.turn_s=0`` and ``robots.accel=null`` (free turns, instant speed) over
+the scenario's assumed motion, so the figures stay comparable with those measured before the bundled
+scenarios turned and accelerated.
 """
 from __future__ import annotations
 
@@ -26,13 +30,14 @@ from common import fmt, print_figure  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 MEDIUM = ROOT / "scenarios" / "medium.yaml"
 SCALING_ROBOTS = (25, 50, 100, 150)
+PLAIN = ["robots.turn_s=0", "robots.accel=null"]
 
 
 def moves_per_second(duration_s: float, robots: int = 100) -> dict:
     """Simulate medium.yaml for *duration_s* and count robot moves per wall second."""
     from warehouse_ops.scenario import load_scenario
     from warehouse_ops.simulation import simulate
-    sc = load_scenario(MEDIUM, [f"duration_s={duration_s}", "warmup_s=0", f"robots.count={robots}"])
+    sc = load_scenario(MEDIUM, [f"duration_s={duration_s}", "warmup_s=0", f"robots.count={robots}", *PLAIN])
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         result = simulate(sc, Path(tmp) / "events.parquet", progress=False)
@@ -50,6 +55,7 @@ def full_run_peak_mb(duration_s: float | None = None) -> dict:
     """Peak RSS of ``warehouse-ops run medium.yaml`` (whole command) in a child process."""
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [sys.executable, "-m", "warehouse_ops", "run", str(MEDIUM), "--out", tmp]
+        cmd += [arg for kv in PLAIN for arg in ("--set", kv)]
         if duration_s:
             cmd += ["--duration", str(duration_s)]
         t0 = time.perf_counter()

@@ -24,6 +24,10 @@ storage:
   popularity: zipf
 robots:
   count: 8
+  # Assumed motion (docs/simulation.md, "Assumptions of the bundled scenarios"): a goods-to-person
+  # robot on cells of about 1 m at 1 m/s (robots.speed 1) takes ~1 s per quarter turn. No
+  # robots.accel: make demo compares astar-reserve and dqn, which refuse acceleration.
+  turn_s: 1
 humans:
   count: 2
 orders:
