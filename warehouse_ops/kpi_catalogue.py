@@ -95,15 +95,15 @@ CATALOGUE: dict[str, KPI] = _catalogue(
         views=("terminal", "bars", "sweep", "sweep_table")),
     KPI("on_time_rate", "share", "Of the orders that arrived in the window and were due by its end, the share "
         "completed by their due time (one still open counts as late); empty without due times.", HIGHER,
-        lambda m: _mean(m.dues["on_time"]), headline=True,
+        lambda m: _mean(m.dues["on_time"]), headline=True, views=("bars", "sweep", "sweep_table"),
         note="An order's due time is its order_arrived value (orders.outbound.due_s after arrival, or a "
         "replay's due column); orders due after the end are left out, done or not; an order whose every line "
         "stocked out never completes, so it counts as late."),
     KPI("lateness_mean_s", "s", "Mean lateness, max(0, completion - due), over the orders of on_time_rate; an "
         "order still open at the end counts to the end (so it is a lower bound).", LOWER,
-        lambda m: _mean(m.dues["lateness_s"]), headline=True),
+        lambda m: _mean(m.dues["lateness_s"]), headline=True, views=("bars", "sweep")),
     KPI("lateness_p95_s", "s", "95th percentile of that lateness (linear interpolation, as numpy).", LOWER,
-        lambda m: float(np.percentile(m.dues["lateness_s"], 95)) if len(m.dues) else math.nan),
+        lambda m: float(np.percentile(m.dues["lateness_s"], 95)) if len(m.dues) else math.nan, views=("bars",)),
     KPI("robot_utilization", "share", "Share of robot time spent on tasks, from assignment to done.", NONE,
         lambda m: float(m.busy.sum() / (m.robots * m.span)) if m.robots else 0.0, headline=True,
         views=("bars", "sweep", "sweep_table")),
@@ -149,12 +149,14 @@ CATALOGUE: dict[str, KPI] = _catalogue(
     KPI("pick_travel_cells", "cells", "Mean robot moves per pick trip (one line, or a tote of lines), from its "
         "assignment to the hand-over.", LOWER, lambda m: m.slotting["pick_travel_cells"]),
     KPI("lines_delivered", "lines", "Order lines finished: outbound lines handed over at a station, inbound lines "
-        "put away in a slot.", HIGHER, lambda m: m.lines),
+        "put away in a slot.", HIGHER, lambda m: m.lines, views=("sweep",)),
     KPI("travel_per_line", "cells", "Cells moved by all robots per order line finished (lines_delivered), empty "
         "runs and put-aways included: what batching saves.", LOWER,
-        lambda m: m.count("move", robots=True) / m.lines if m.lines else math.nan, headline=True, views=("sweep",)),
+        lambda m: m.count("move", robots=True) / m.lines if m.lines else math.nan, headline=True,
+        views=("bars", "sweep", "sweep_table")),
     KPI("lines_per_trip", "lines", "Mean outbound lines per pick trip (1 without batching, at most "
-        "robots.tote_capacity).", NONE, lambda m: m.pick_lines / m.trips if m.trips else math.nan),
+        "robots.tote_capacity).", NONE, lambda m: m.pick_lines / m.trips if m.trips else math.nan,
+        views=("sweep",)),
     KPI("fill_spread", "share", "Standard deviation of the slots' fill shares at the end (0: every slot equally "
         "full).", NONE, lambda m: m.slotting["fill_spread"]),
     KPI("goals_reached", "goals", "Lifelong mode: goals the robots reached (goals per step = this / steps).",

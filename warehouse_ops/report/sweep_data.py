@@ -194,7 +194,7 @@ def sweep_report_data(df: pd.DataFrame, meta: dict) -> SweepReportData:
     tp = throughput_kpi(df)
     rest = {"throughput_per_hour", "goals_reached"}
     kpis = [tp] + [k for k in shown_in("sweep") if k in df and k not in rest and _varies(df, k, parameters)]
-    table_kpis = [tp] + [k for k in shown_in("sweep_table") if k in df and k not in rest]
+    table_kpis = [tp] + [k for k in shown_in("sweep_table") if k in df and k not in rest and df[k].notna().any()]
     target = SweepTarget(**meta["target"]) if meta.get("target") else None
     if target and target.kpi in df and target.kpi not in table_kpis:
         table_kpis.append(target.kpi)
