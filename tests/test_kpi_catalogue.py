@@ -44,6 +44,11 @@ def test_every_entry_is_complete():
         shown_in("banner")
 
 
+@pytest.mark.parametrize("view", ["bars", "sweep", "sweep_table"])
+def test_the_due_time_and_tote_kpis_show_in_the_compare_and_sweep_reports(view):
+    assert {"on_time_rate", "travel_per_line"} <= set(shown_in(view))
+
+
 def test_the_docs_table_has_a_row_per_kpi():
     table = markdown_table().splitlines()
     assert table[0] == "| KPI | unit | meaning | better | headline |" and len(table) == len(CATALOGUE) + 2
