@@ -18,7 +18,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import print_figure  # noqa: E402
-from sim_speed import moves_per_second  # noqa: E402
+from sim_speed import PLAIN, moves_per_second  # noqa: E402
 
 OPERATIONS = (
     "robots.turn_s=1", "robots.accel=1",
@@ -28,8 +28,6 @@ OPERATIONS = (
     "orders.batching=order", "robots.tote_capacity=4",
 )
 """What the full model adds to medium.yaml: assumptions of a mid-size goods-to-person robot (docs/simulation.md)."""
-PLAIN = ("robots.turn_s=0", "robots.accel=null")
-"""The plain model, whatever medium.yaml's own motion values: free turns, instant speed, no battery, line batching."""
 TARGET = 0.70
 
 
@@ -43,7 +41,7 @@ def main(argv: list[str] | None = None) -> dict:
     moves_per_second(60.0, overrides=OPERATIONS)  # untimed: imports and caches warm before either side is timed
     plain, full = [], []
     for _ in range(repeats):
-        plain.append(moves_per_second(duration, overrides=PLAIN))
+        plain.append(moves_per_second(duration))  # sim_speed.PLAIN: free turns, instant speed, no battery, line batching
         full.append(moves_per_second(duration, overrides=OPERATIONS))
     out = {}
     for what, key in (("whole simulation, wall", "moves_per_s"), ("whole simulation, CPU", "cpu_moves_per_s"),
