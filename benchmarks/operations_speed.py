@@ -18,7 +18,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import print_figure  # noqa: E402
-from sim_speed import PLAIN, moves_per_second  # noqa: E402
+from sim_speed import moves_per_second  # noqa: E402
 
 OPERATIONS = (
     "robots.turn_s=1", "robots.accel=1",
