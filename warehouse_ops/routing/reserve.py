@@ -39,12 +39,15 @@ from pydantic import Field
 
 from ..distances import DistanceMaps
 from ..layout import Cell, Layout
-from ..motion import HEADINGS
 from ..strict import Limited, Strict
 from .timed import TimedRouter
 from .turning import FREE, quarters, turns_left
 
-WAIT_AND_MOVES = ((0, 0), (0, -1), (0, 1), (-1, 0), (1, 0))
+STEPS = ((0, 0, None), (0, -1, 0), (0, 1, 2), (-1, 0, 3), (1, 0, 1))
+"""Wait, then the moves north, south, west, east: (dx, dy, heading 0..3 of the move; None: a wait)."""
+QUARTERS = {(a, b): quarters(a, b) for a in (FREE, 0, 1, 2, 3) for b in range(4)}
+TURNS_LEFT = {(h, sx, sy): turns_left(h, sx, sy) for h in (FREE, 0, 1, 2, 3) for sx in (-1, 0, 1) for sy in (-1, 0, 1)}
+""":func:`turns_left` by heading and the signs of dx, dy (the search's hot loop looks it up)."""
 
 
 class ReserveSettings(Strict):
@@ -153,11 +156,15 @@ class ReservationRouter(TimedRouter):
         horizon = t0 + self.window
         start_d = int(dmap[start[1], start[0]])
         turning = self.turn_ticks is not None
+        k1, k2 = self.turn_ticks or (0, 0)
+        bound = k2 / 2  # ticks per quarter turn still to make, at least
+        gx, gy = goal
         first = (start, t0, self.heading_of(agent) if turning else FREE)
         best_end = first
         parent = {first: None}
         heap = [(start_d + self._turn_bound(first, goal), 0, start, t0, first[2])]
         nodes, budget = 0, self.max_nodes * (4 if turning else 1)
+        is_free, edge = self._free, self.edge
         while heap and nodes < budget:
             f, neg_g, cell, t, hd = heapq.heappop(heap)
             nodes += 1
@@ -171,45 +178,41 @@ class ReservationRouter(TimedRouter):
                     best_end = (cell, t, hd)
                     break
                 continue
-            for dx, dy in WAIT_AND_MOVES:
+            held = -1  # ticks from t + 1 on that the cell stays free to turn in (counted when first needed)
+            for dx, dy, move_heading in STEPS:
                 nxt = (cell[0] + dx, cell[1] + dy)
                 if not (0 <= nxt[0] < w and 0 <= nxt[1] < h) or not free[nxt[1], nxt[0]]:
                     continue
                 if nxt in avoid and nxt != goal:
                     continue
                 arrive, heading = t + 1, hd
-                if turning and nxt != cell:
-                    arrive, heading = self._turn_then_move(agent, cell, t, hd, (dx, dy), t0)
-                    if arrive > horizon:
-                        continue
+                if turning and move_heading is not None:
+                    heading = move_heading
+                    q = QUARTERS[hd, move_heading]
+                    if q:  # the turn holds the cell for its ticks first
+                        k = k1 if q == 1 else k2
+                        if held < 0:
+                            held = 0
+                            while held < k2 and is_free(agent, cell, t + held + 1, t0):
+                                held += 1
+                        if held < k or t + k + 1 > horizon:
+                            continue
+                        arrive = t + k + 1
                 state = (nxt, arrive, heading)
-                if state in parent or not self._free(agent, nxt, arrive, t0):
+                if state in parent or not is_free(agent, nxt, arrive, t0):
                     continue
                 if nxt != cell:
-                    other = self.edge.get((nxt, cell, arrive - 1))
+                    other = edge.get((nxt, cell, arrive - 1))
                     if other is not None and other != agent:
                         continue
                 parent[state] = (cell, t, hd)
                 g = arrive - t0
-                heapq.heappush(heap, (g + int(dmap[nxt[1], nxt[0]]) + self._turn_bound(state, goal), -g, nxt, arrive,
-                                      heading))
+                sx, sy = gx - nxt[0], gy - nxt[1]
+                turns = TURNS_LEFT[heading, (sx > 0) - (sx < 0), (sy > 0) - (sy < 0)] * bound if turning else 0
+                heapq.heappush(heap, (g + int(dmap[nxt[1], nxt[0]]) + turns, -g, nxt, arrive, heading))
         if best_end == first:
             return [start]  # nothing better: stay, which our own rest keeps free
         return self._unwind(parent, best_end)
-
-    def _turn_then_move(self, agent, cell, t, hd, step, t0) -> tuple[int, int]:
-        """(tick of arrival, heading) of a move from *cell* at tick *t* in direction *step*, turning first if need be.
-
-        The turn holds *cell* for its ticks (the arrival is past the horizon when it cannot).
-        """
-        heading = HEADINGS[step] // 90
-        q = quarters(hd, heading)
-        if not q:
-            return t + 1, heading
-        k = self.turn_ticks[q - 1]
-        if all(self._free(agent, cell, t + j, t0) for j in range(1, k + 1)):
-            return t + k + 1, heading
-        return t0 + self.window + 1, heading
 
     def _turn_bound(self, state, goal) -> float:
         """Ticks of the turns still to make at least (0 when turns are free)."""
