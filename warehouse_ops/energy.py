@@ -183,19 +183,26 @@ class Chargers:
             return free[0], req
         env = self.world.env
         reqs = [self.slots[i].request() for i in order]
-        yield from robot.stand_by(first_of(env, *reqs, robot.battery.alarm(0.0)))
+        try:  # it may run flat on its way out of the way, too
+            yield from robot.stand_by(first_of(env, *reqs, robot.battery.alarm(0.0)))
+        except Stranded:
+            self._drop(order, reqs, None)
+            raise
         if not any(req.triggered for req in reqs):
-            for req in reqs:
-                req.cancel()
+            self._drop(order, reqs, None)
             raise Stranded
         chosen = next(k for k, req in enumerate(reqs) if req.triggered)
+        self._drop(order, reqs, chosen)
+        return order[chosen], reqs[chosen]
+
+    def _drop(self, order: list[int], reqs: list, keep: int | None) -> None:
+        """Withdraw every request but *keep*: release those already granted, cancel the others."""
         for k, req in enumerate(reqs):
-            if k != chosen:
+            if k != keep:
                 if req.triggered:
                     self.slots[order[k]].release(req)
                 else:
                     req.cancel()
-        return order[chosen], reqs[chosen]
 
 
 def call_to_charge(robot, get: simpy.Event) -> None:
