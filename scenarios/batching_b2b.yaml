@@ -7,6 +7,9 @@
 # 5 minutes into trips of nearby picks. The compare gives throughput,
 # travel_per_line and on_time_rate per variant with 95% intervals, and each
 # variant's paired difference against `line` (common random numbers).
+# At 170 orders/h `line` cannot keep up (robots 99% busy, 109 orders/h);
+# `order` and `wave` ship 163 and 160 orders/h and cut the travel per line
+# from 52 cells to 23 and 16 (docs/scenarios.md#what-if-answers).
 name: batching_b2b
 description: Small floor, 12 robots with 6-line totes, 2 hours of B2B orders due in 30 minutes.
 seed: 23

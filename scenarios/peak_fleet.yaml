@@ -8,16 +8,17 @@
 #   units bring 240 units/h against about 570 picked: hundreds of stock-outs
 #   cap on_time_rate at about 0.92 whatever the fleet. Here 50 SKUs (Zipf
 #   0.8) leave almost none without a slot at the start, and 60 deliveries/h
-#   of 10 units (600 units/h) match the outbound 1.8 units per order: about
+#   of 10 units (600 units/h) match the outbound 1.8 units per order: 10 to
 #   30 stock-outs in the day.
 # - Robots run on batteries (assumptions, energy in units of one empty cell):
 #   capacity 10,000; a loaded cell costs 1.3, an idle second 0.1; a robot
 #   goes to charge at 20% and leaves at 90%, so one charge gives 7,000 units,
 #   about 4 hours of driving at 18 robots (1,430 cells/h each: an 8-hour
-#   shift needs 1-2 charges); a charger puts in 4 units/s, 29 minutes from 20% to 90%.
+#   shift needs 1-2 charges); a charger puts in 4 units/s: 29 minutes
+#   from 20% to 90%.
 #   layout.generate.chargers places the chargers on the dock-side wall.
 # Answer (3 seeds): 18 robots and 4 chargers ship 99.9% on time; 16 robots
-# reach 0.89 whatever the chargers, and 2 chargers cap it at 0.74.
+# reach at most 0.89, and 2 chargers cap it at 0.74.
 name: peak_fleet
 description: peak_day with stock that keeps up, batteries (4 h per charge, 29 min to charge) and 3 chargers.
 seed: 17

@@ -122,6 +122,20 @@ def test_a_battery_too_small_strands_robots_where_they_stand():
     assert check_log(df, result.layout.free, sc.robots.battery) == []  # flat, but logged as such
 
 
+def test_a_robot_that_runs_flat_while_queueing_gives_up_its_place_at_the_charger():
+    """Regression: one that ran flat on its way out of the way kept its request and held the charger for good."""
+    sc = scenario({"capacity": 40, "idle_per_s": 0.5}, count=4)
+    sc["duration_s"] = 120
+    df = run(sc)[1].frame
+    assert timeline(df, until=60)[6:10] == [
+        (52.0, "battery_empty", "robot-2", -0.025),  # both queued behind robot-0
+        (53.0, "battery_empty", "robot-3", -0.025),
+        (54.25, "charge_end", "robot-0", 0.9),
+        (55.0, "charge_assigned", "robot-1", 0.2),  # the next one alive gets the charger
+    ]
+    assert (df["event"] == "charge_start").sum() == 2  # and robot-0 charges again (at 82.25 s)
+
+
 def test_the_run_report_shows_availability_and_state_of_charge(tmp_path, capsys):
     from warehouse_ops.report.energy import availability_frame, charge_frame
     sc, result = run(scenario())

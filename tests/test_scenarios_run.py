@@ -28,7 +28,7 @@ def test_the_library_is_found():
     names = {p.relative_to(ROOT / "scenarios").as_posix() for p in SCENARIOS}
     assert {"demo.yaml", "small.yaml", "medium.yaml", "large.yaml", "paper/nav_8x8.yaml", "peak_day.yaml",
             "human_heavy.yaml", "inbound_heavy.yaml", "narrow_aisle.yaml", "lifelong_wfi.yaml",
-            "movingai.yaml"} <= names
+            "movingai.yaml", "peak_fleet.yaml", "batching_b2b.yaml"} <= names
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=[p.relative_to(ROOT / "scenarios").as_posix() for p in SCENARIOS])
@@ -54,6 +54,17 @@ def test_peak_day_rate_peaks_in_the_evening():
     hours = np.arange(0, 16.01, 0.25)
     peak = hours[int(np.argmax([factor(h * 3600) for h in hours]))]
     assert peak == 13 and factor(13 * 3600) == 2.5 and factor(0) == 0.5  # 19:00, t = 0 is 06:00
+
+
+def test_peak_fleet_deliveries_bring_the_units_its_orders_take():
+    """Stock keeps up, so the fleet and chargers limit on-time shipping (b2c: 1.5 lines of 1.2 units an order)."""
+    sc = load_scenario(ROOT / "scenarios/peak_fleet.yaml")
+    out, inb = sc.orders.outbound, sc.orders.inbound
+    factor = profile_factor(out.profile, out.period_s)
+    mean_factor = np.mean([factor(t) for t in np.linspace(0, sc.duration_s, 961)])
+    demand = out.rate_per_hour * mean_factor * 1.5 * 1.2
+    assert 1.0 <= inb.rate_per_hour * inb.qty_mean / demand < 1.2
+    assert sc.robots.battery is not None and sc.layout.generate.chargers > 0 and out.due_s
 
 
 def test_human_heavy_robots_stop_for_pickers():
