@@ -95,7 +95,7 @@ CATALOGUE: dict[str, KPI] = _catalogue(
         views=("terminal", "bars", "sweep", "sweep_table")),
     KPI("on_time_rate", "share", "Of the orders that arrived in the window and were due by its end, the share "
         "completed by their due time (one still open counts as late); empty without due times.", HIGHER,
-        lambda m: _mean(m.dues["on_time"]), headline=True,
+        lambda m: _mean(m.dues["on_time"]), headline=True, views=("sweep", "sweep_table"),
         note="An order's due time is its order_arrived value (orders.outbound.due_s after arrival, or a "
         "replay's due column); orders due after the end are left out, done or not; an order whose every line "
         "stocked out never completes, so it counts as late."),
