@@ -6,6 +6,7 @@ The bombs run in a fresh process (``bomb``), which reports its own peak memory; 
 from __future__ import annotations
 
 import os
+import resource
 import subprocess
 import sys
 import time
@@ -21,7 +22,9 @@ from warehouse_ops.layout import parse_layout_text
 from warehouse_ops.scenario import GenerateConfig
 
 SECONDS = 10.0
-"""each bomb must end within this, interpreter start included (the issue's bound; typical runs take 0.5-2 s)"""
+"""each bomb must end within this much CPU time, interpreter start included (the issue's bound; typical runs take
+0.5-2 s); the wall clock only guards against a hang (WALL_SECONDS), since a shared machine's load inflates it"""
+WALL_SECONDS = 60.0
 MEGABYTES = 1024
 WRAPPER = ("import sys; from warehouse_ops.cli import main; code = main(sys.argv[1:]); "
            "peak = next(ln.split()[1] for ln in open('/proc/self/status') if ln.startswith('VmHWM')); "
@@ -37,14 +40,15 @@ BASE = ("name: base\nduration_s: 60\nlayout:\n  text: |\n" + "".join(f"    {ln}\
 
 def bomb(tmp_path: Path, *argv, env: dict | None = None) -> str:
     """Run the CLI in a fresh process: exit 2, one message line, no traceback, within SECONDS and MEGABYTES."""
-    started = time.perf_counter()
+    started, before = time.perf_counter(), resource.getrusage(resource.RUSAGE_CHILDREN)
     proc = subprocess.run([sys.executable, "-c", WRAPPER, *map(str, argv)], cwd=tmp_path, capture_output=True,
                           text=True, timeout=120, env={**os.environ, **(env or {})})
-    seconds = time.perf_counter() - started
+    seconds, after = time.perf_counter() - started, resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
     *lines, rss = proc.stderr.strip().splitlines()
     assert proc.returncode == 2, proc.stderr
     assert "Traceback" not in proc.stderr and len(lines) == 1 and lines[0].startswith("warehouse-ops: error: "), lines
-    assert seconds < SECONDS, f"{seconds:.1f} s: {lines[0]}"
+    assert cpu < SECONDS and seconds < WALL_SECONDS, f"{cpu:.1f} s of CPU, {seconds:.1f} s wall: {lines[0]}"
     megabytes = int(rss.removeprefix("maxrss_kb=")) / 1024
     assert megabytes < MEGABYTES, f"{megabytes:.0f} MB: {lines[0]}"
     return lines[0]
@@ -272,10 +276,10 @@ def test_one_order_of_a_million_lines_stops_at_a_limit(tmp_path, earlier, rows, 
 def test_duplicate_skus_in_a_long_order_are_found_in_linear_time(tmp_path, capsys, monkeypatch):
     monkeypatch.setenv(limits.ENV, "order_lines=1000000")
     sc = _replay(tmp_path, 200_000, 100_000)  # sku-0000 comes back on line 100,002
-    started = time.perf_counter()
+    started = time.process_time()
     err = bad_input(capsys, "run", sc, "--out", tmp_path / "o")
     assert "log.csv, line 100002: sku sku-0000 appears twice in order o1" in err
-    assert time.perf_counter() - started < SECONDS
+    assert time.process_time() - started < SECONDS  # CPU: a busy machine does not inflate it
 
 
 def test_replay_rows_and_unreadable_rows(tmp_path, capsys, monkeypatch):
@@ -320,10 +324,10 @@ def test_an_alias_bomb_in_a_set_value_and_in_a_scenario(tmp_path, capsys):
 
 def test_huge_and_deep_yaml_documents_stop_early(tmp_path, capsys):
     big = scenario(tmp_path, "description: [" + ", ".join(["1"] * 200_000) + "]\n", "big.yaml")
-    started = time.perf_counter()
+    started = time.process_time()
     err = bad_input(capsys, "run", big, "--out", tmp_path / "o")
     assert f"{big}, line 17: the document has more than 100,000 YAML nodes, the limit" in err
-    assert time.perf_counter() - started < SECONDS
+    assert time.process_time() - started < SECONDS  # CPU: a busy machine does not inflate it
     deep = scenario(tmp_path, "description: " + "[" * 150 + "]" * 150 + "\n", "deep.yaml")
     assert "nested more than 100 levels deep" in bad_input(capsys, "run", deep, "--out", tmp_path / "o")
     (tmp_path / "huge.yaml").write_text("name: x\n" + "#" * (5 * 2**20) + "\n")
