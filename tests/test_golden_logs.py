@@ -38,14 +38,11 @@ def cases() -> list[tuple[str, str]]:
 
 
 def fingerprint(scenario: str, routing: str) -> dict:
-    """Rows, event counts and the hash of the contract columns of a brief run (300 s; 30 s in lifelong mode);
-    ``astar-reserve`` runs a scenario with ``robots.accel`` without it (it refuses acceleration), turns kept."""
+    """Rows, event counts and the hash of the contract columns of a brief run (300 s; 30 s in lifelong mode)."""
     path = ROOT / "scenarios" / scenario
     base = load_scenario(path)
     brief = 30 if base.orders.mode == "lifelong" else 300
     sets = [f"duration_s={brief}", "warmup_s=0", f"policies.routing={routing}"]
-    if routing == "astar-reserve" and base.robots.accel is not None:
-        sets.append("robots.accel=null")  # the tick-grid planner refuses acceleration: it turns only
     sc = load_scenario(path, sets)
     dirs = {"routing": str(LEARNED[routing][1])} if routing in LEARNED else None
     df = simulate(sc, policy_dirs=dirs, progress=False).events()[COLUMNS]

@@ -93,6 +93,7 @@ def test_a_run_brakes_before_a_turn_and_starts_again_from_rest(tmp_path):
     ("astar", {"turn_s": 1, "accel": 0.5}),
     ("astar", {"turn_s": 2}),
     ("astar-reserve", {"turn_s": 1}),
+    ("astar-reserve", {"turn_s": 1, "accel": 0.5}),
 ])
 def test_invariants_hold_with_motion_on(routing, robots):
     sc = inline_scenario(LOOP, duration_s=600, robots={"count": 3, "patience_s": 2.0, **robots},
@@ -122,12 +123,6 @@ def test_bad_motion_keys_exit_2_naming_the_key(capsys, tmp_path, key, value, wor
     err = bad_input(capsys, "run", SCENARIOS_DIR / "small.yaml", "--set", f"{key}={value}",
                     "--out", tmp_path / "o", "--no-report")
     assert key in err and words in err
-
-
-def test_acceleration_is_not_supported_yet_on_the_tick_grid(capsys, tmp_path):
-    err = bad_input(capsys, "run", SCENARIOS_DIR / "small.yaml", "--set", "robots.accel=1",
-                    "--routing", "astar-reserve", "--out", tmp_path / "o", "--no-report")
-    assert "robots.accel" in err and "not supported yet" in err
 
 
 def test_stepwise_routers_turn_and_refuse_acceleration(monkeypatch):

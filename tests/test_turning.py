@@ -79,7 +79,7 @@ def test_the_planned_cost_is_the_simulated_travel_time(tmp_path, robots):
     assert pick - 4 - 10 == pytest.approx(path_cost(path, 0, r.costs))
 
 
-def reserve_trip(tmp_path, monkeypatch, turn_s):
+def reserve_trip(tmp_path, monkeypatch, turn_s, accel=None):
     """One robot on ELL under astar-reserve: (the first plan's tick and cells, its moves and turns)."""
     plans = []
     original = ReservationRouter.plan
@@ -92,7 +92,7 @@ def reserve_trip(tmp_path, monkeypatch, turn_s):
     sc = inline_scenario(
         ELL, duration_s=60, storage={"initial_fill": 1.0, "skus": 1},
         stations={"pick_service_s": 8, "service_cv": 0},
-        robots={"count": 1, "pick_s": 4, "turn_s": turn_s}, policies={"routing": "astar-reserve"},
+        robots={"count": 1, "pick_s": 4, "turn_s": turn_s, "accel": accel}, policies={"routing": "astar-reserve"},
         orders={"mode": "replay", "replay": {"file": replay(tmp_path, ["10,o1,sku-0000,2,outbound"])}})
     df = simulate(sc).events()
     assert check_log(df) == [] and "replan" not in set(df["event"].astype(str))
@@ -115,6 +115,22 @@ def test_reserve_holds_the_cell_for_the_turn_ticks_and_the_robot_keeps_to_the_pl
     turns = [(pytest.approx(float(r.t)), (int(r.x), int(r.y))) for r in trip[trip["event"] == "turn"].itertuples()]
     assert moves[:len(expected_moves)] == expected_moves
     assert turns[:2] == expected_turns
+
+
+@pytest.mark.parametrize("turn_s, accel, turn, restart", [(1.0, 1.0, 1, 1), (0.0, 1.0, 0, 1), (1.0, 0.4, 1, 3)])
+def test_reserve_holds_a_run_from_rest_for_its_restart_ticks(tmp_path, monkeypatch, turn_s, accel, turn, restart):
+    plans, df = reserve_trip(tmp_path, monkeypatch, turn_s, accel)
+    tick, cells = next((t, p) for t, p in plans if len(p) > 1)
+    hold = turn + restart  # turn first (if any), then the run from rest stands its restart ticks
+    assert cells[:hold + 2] == [(2, 1)] * (hold + 1) + [(3, 1)]
+    corner = cells.index((5, 1))
+    assert cells[hold + 1:corner + 1] == [(3, 1), (4, 1), (5, 1)], "in motion: a cell a tick"
+    assert cells[corner:corner + hold + 2] == [(5, 1)] * (hold + 1) + [(5, 2)]
+    expected_moves = [((tick + k - 1) * 1.0, c) for k, c in enumerate(cells) if k and c != cells[k - 1]]
+    trip = df[(df["t"] >= tick) & (df["t"] <= tick + len(cells))]
+    moves = [(pytest.approx(float(r.t)), (int(r.x), int(r.y))) for r in trip[trip["event"] == "move"].itertuples()]
+    assert moves[:len(expected_moves)] == expected_moves
+    assert (len(trip[trip["event"] == "turn"]) > 0) == (turn > 0)
 
 
 def test_numba_loads_only_when_turns_cost_time():

@@ -102,7 +102,7 @@ def face(robot, cell, motion: Motion):
 
 
 def refuse_accel(world) -> None:
-    """``robots.accel`` is not supported yet by routers on the tick grid: an input error naming the key."""
+    """``robots.accel`` is not supported yet by the step-by-step (learned) routers: an input error naming the key."""
     if world.config.robots.accel is not None:
         raise InputError(f"{world.config.where('robots.accel')}: acceleration is not supported yet by the "
-                         f"{world.config.policies.routing!r} router (robots on a tick grid); leave robots.accel out")
+                         f"{world.config.policies.routing!r} router (robots stepping a cell a tick); leave robots.accel out")

@@ -11,6 +11,9 @@ avoiding what other robots have reserved:
 * a turn: with ``robots.turn_s`` a robot about to move in a new direction
   holds its cell for the turn's ticks (``turn_s`` per 90 degrees, rounded
   up to whole ticks), then moves: the search's states carry the heading;
+* a restart: with ``robots.accel`` a straight run from rest holds the cell
+  for the restart's ticks first (after a turn too), and a state says whether
+  the robot is in motion (:mod:`.timed`);
 * a rest: the goal where another robot's plan ends belongs to it from its
   arrival on, until it plans again (robots doing service, parked robots).
 
@@ -155,11 +158,15 @@ class ReservationRouter(TimedRouter):
         free = self.layout.free
         horizon = t0 + self.window
         start_d = int(dmap[start[1], start[0]])
-        turning = self.turn_ticks is not None
+        turning, directional, restart = self.turn_ticks is not None, self.directional, self.restart_ticks
         k1, k2 = self.turn_ticks or (0, 0)
         bound = k2 / 2  # ticks per quarter turn still to make, at least
         gx, gy = goal
-        first = (start, t0, self.heading_of(agent) if turning else FREE)
+        # a state's heading: 0..3 at rest facing north..west, 4..7 moving that way (with acceleration)
+        hd0 = self.heading_of(agent) if directional else FREE
+        if restart and hd0 != FREE and agent in self.moving:
+            hd0 += 4
+        first = (start, t0, hd0)
         best_end = first
         parent = {first: None}
         heap = [(start_d + self._turn_bound(first, goal), 0, start, t0, first[2])]
@@ -186,14 +193,19 @@ class ReservationRouter(TimedRouter):
                 if nxt in avoid and nxt != goal:
                     continue
                 arrive, heading = t + 1, hd
-                if turning and move_heading is not None:
-                    heading = move_heading
-                    q = QUARTERS[hd, move_heading]
-                    if q:  # the turn holds the cell for its ticks first
-                        k = k1 if q == 1 else k2
+                if directional and move_heading is None:
+                    heading = hd % 4 if hd != FREE else FREE  # a wait: at rest
+                elif directional:
+                    facing = hd % 4 if hd != FREE else FREE
+                    q = QUARTERS[facing, move_heading]
+                    k = (k1 if q == 1 else k2) if q and turning else 0  # the turn holds the cell first
+                    if restart and (q or hd < 4):  # then a run from rest its restart ticks
+                        k += restart
+                    heading = move_heading + 4 if restart else move_heading
+                    if k:
                         if held < 0:
                             held = 0
-                            while held < k2 and is_free(agent, cell, t + held + 1, t0):
+                            while held < k2 + restart and is_free(agent, cell, t + held + 1, t0):
                                 held += 1
                         if held < k or t + k + 1 > horizon:
                             continue
@@ -208,7 +220,8 @@ class ReservationRouter(TimedRouter):
                 parent[state] = (cell, t, hd)
                 g = arrive - t0
                 sx, sy = gx - nxt[0], gy - nxt[1]
-                turns = TURNS_LEFT[heading, (sx > 0) - (sx < 0), (sy > 0) - (sy < 0)] * bound if turning else 0
+                turns = TURNS_LEFT[heading % 4 if heading != FREE else FREE, (sx > 0) - (sx < 0),
+                                   (sy > 0) - (sy < 0)] * bound if turning else 0
                 heapq.heappush(heap, (g + int(dmap[nxt[1], nxt[0]]) + turns, -g, nxt, arrive, heading))
         if best_end == first:
             return [start]  # nothing better: stay, which our own rest keeps free

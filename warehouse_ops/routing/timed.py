@@ -12,7 +12,13 @@ re-plan, break wait-for cycles), then rests at the goal again.
 With ``robots.turn_s`` a plan holds the robot's cell for a turn's ticks
 (:attr:`TimedRouter.turn_ticks`) right before a move in a new direction; the
 robot starts turning at the first of those ticks, so its ``turn`` events and
-moves come at the planned ticks.
+moves come at the planned ticks. With ``robots.accel`` a straight run from
+rest (after a wait or a turn, or at a plan's start when the robot stood)
+holds the cell for :attr:`TimedRouter.restart_ticks` more, then moves a cell
+a tick: on the tick grid a run of n cells takes n + ceil(speed / accel /
+tick) ticks, the trapezoid's n / speed + speed / accel when that is a whole
+number of ticks (a short run that never reaches top speed takes less in
+the continuous model, so the grid is slower there).
 """
 from __future__ import annotations
 
@@ -20,7 +26,7 @@ import math
 
 from ..distances import DistanceMaps
 from ..layout import Cell, Layout
-from ..motion import HEADINGS, Motion, face, refuse_accel
+from ..motion import HEADINGS, Motion, face
 from .astar import AStarRouter
 from .base import Router
 from .paths import drive
@@ -38,15 +44,25 @@ class TimedRouter(Router):
         self.robots: dict = {}
         self.turn_ticks: tuple[int, int] | None = None
         """Ticks of a quarter turn and of a U-turn (None: turns are free)."""
+        self.restart_ticks = 0
+        """Ticks a straight run from rest stands first, with ``robots.accel`` (0: instant speed)."""
+        self.moving: set[str] = set()
+        """Robots whose last tick was a move (with ``robots.accel``, their next plan starts in motion)."""
 
     def attach(self, world) -> None:
-        """See which agent holds which cell right now (the simulator's traffic map) and the turn ticks; no acceleration yet."""
+        """See which agent holds which cell right now (the simulator's traffic map), the turn and restart ticks."""
         self.holder = world.traffic.holder
-        refuse_accel(world)
         self.fallback.attach(world)
-        turn_s, step_s = world.config.robots.turn_s, world.clock.step_s
-        if turn_s > 0:
-            self.turn_ticks = tuple(math.ceil(q * turn_s / step_s - 1e-9) for q in (1, 2))
+        robots, step_s = world.config.robots, world.clock.step_s
+        if robots.turn_s > 0:
+            self.turn_ticks = tuple(math.ceil(q * robots.turn_s / step_s - 1e-9) for q in (1, 2))
+        if robots.accel is not None:
+            self.restart_ticks = math.ceil(robots.speed / robots.accel / step_s - 1e-9)
+
+    @property
+    def directional(self) -> bool:
+        """Whether plans track headings (turns or restarts cost ticks)."""
+        return self.turn_ticks is not None or self.restart_ticks > 0
 
     def placed(self, robot) -> None:
         """A robot rests at its start cell from tick 0 on."""
@@ -85,6 +101,7 @@ class TimedRouter(Router):
         stays = 0
         while robot.cell != goal:
             if until is not None and until.triggered:
+                self.moving.discard(name)
                 self.hold(name, robot.cell, clock.tick())
                 return
             tick, delay = clock.next_tick()
@@ -93,10 +110,12 @@ class TimedRouter(Router):
             plan = self.plan(robot.cell, goal, agent=name, tick=tick)
             if plan is None or stays >= stuck_after:
                 self.release(name)
+                self.moving.discard(name)
                 yield from drive(robot, goal, self.fallback.planner(robot), until)
                 self.hold(name, robot.cell, clock.tick())
                 return
             if len(plan) == 1:
+                self.moving.discard(name)
                 stays += 1
                 yield env.timeout(step_s)
                 continue
@@ -111,32 +130,37 @@ class TimedRouter(Router):
                 if until is not None and until.triggered:
                     break
                 if nxt != robot.cell:
-                    if motion.turn_s:  # a turn the plan did not reserve makes the robot late
+                    if not motion.plain:  # a turn the plan did not reserve makes the robot late
                         yield from face(robot, nxt, motion)
                     moved = yield from traffic.enter(name, nxt, step_s / 2, until)
                     if not moved:
+                        self.moving.discard(name)
                         x, y = robot.cell
                         w.log.add(env.now, "replan", name, x, y, other=traffic.holder.get(nxt))
                         break
                     robot.left_cell()
-                elif self.turn_ticks is not None:
-                    ticks = self._turn_due(robot, plan, k)
-                    if ticks:
-                        start = env.now
-                        yield from face(robot, plan[k + ticks], motion)
-                        yield env.timeout(ticks * step_s - (env.now - start))
-                        skip = ticks - 1
-                        continue
+                    self.moving.add(name)
+                else:
+                    self.moving.discard(name)
+                    if self.turn_ticks is not None:
+                        ticks = self._turn_due(robot, plan, k)
+                        if ticks:
+                            start = env.now
+                            yield from face(robot, plan[k + ticks + self.restart_ticks], motion)
+                            yield env.timeout(ticks * step_s - (env.now - start))
+                            skip = ticks - 1
+                            continue
                 late = env.now - (tick + k - 1) * step_s > 1e-9
                 yield env.timeout(step_s)
                 if late:
                     break  # off the reserved schedule: plan again from here
+        self.moving.discard(name)  # at the goal, at rest
 
     def _turn_due(self, robot, plan: list[Cell], k: int) -> int:
         """Ticks of the turn *robot* starts at ``plan[k]`` (a repeat of its cell), 0 if none is due yet.
 
-        A turn is due when the plan holds the cell for exactly its ticks before
-        a move in a new direction.
+        A turn is due when the plan holds the cell for exactly its ticks (and
+        the restart's, with acceleration) before a move in a new direction.
         """
         cell = robot.cell
         m = k
@@ -146,4 +170,4 @@ class TimedRouter(Router):
             return 0
         (x, y), (nx_, ny) = cell, plan[m]
         q = quarters(quarter_of(robot.heading), HEADINGS[(nx_ - x, ny - y)] // 90)
-        return m - k if q and m - k == self.turn_ticks[q - 1] else 0
+        return self.turn_ticks[q - 1] if q and m - k == self.turn_ticks[q - 1] + self.restart_ticks else 0
