@@ -46,7 +46,7 @@ from warehouse_ops.energy import Battery, Stranded
 from warehouse_ops.errors import InputError
 from warehouse_ops.eventlog import EventLog
 from warehouse_ops.layout import Cell, Layout
-from warehouse_ops.motion import HEADINGS, START_HEADING
+from warehouse_ops.motion import HEADINGS, START_HEADING, refuse_accel
 from warehouse_ops.routing.egocentric import ACTIONS, MOVES, EgocentricView, ViewSpec
 from warehouse_ops.routing.stepwise import Ask, StepwiseRouter
 from warehouse_ops.routing.turning import quarter_of, quarters
@@ -160,6 +160,7 @@ class GoalNavEnv(gym.Env):
                  render_mode: str | None = None, distances: DistanceMaps | None = None):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
+        refuse_accel(scenario, "the dqn training environment (GoalNavEnv)")
         self.scenario, self.layout, self.view_spec = scenario, layout, spec
         self.robots, self.humans, self.rewards, self.holdout = robots, humans, rewards, holdout
         self.render_mode = render_mode

@@ -31,7 +31,7 @@ from warehouse_ops.energy import Battery, Stranded
 from warehouse_ops.eventlog import EventLog
 from warehouse_ops.layout import Cell, Layout
 from warehouse_ops.lifelong import lifelong_cells
-from warehouse_ops.motion import HEADINGS, START_HEADING
+from warehouse_ops.motion import HEADINGS, START_HEADING, refuse_accel
 from warehouse_ops.routing import local_view
 from warehouse_ops.routing.stepwise import StepwiseRouter
 from warehouse_ops.routing.turning import quarter_of, quarters
@@ -113,6 +113,7 @@ class MultiRobotEnv(ParallelEnv):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
         if scenario.robots.count < 1:
             raise ValueError(f"{scenario.source}: key robots.count: the multi-robot env needs at least one robot")
+        refuse_accel(scenario, "the qtables training environment (MultiRobotEnv)")
         self.battery = scenario.robots.battery
         """``robots.battery``: the env's robots drain it (the World runs without: no charging)"""
         self.scenario = scenario.model_copy(update={

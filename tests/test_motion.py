@@ -125,7 +125,7 @@ def test_bad_motion_keys_exit_2_naming_the_key(capsys, tmp_path, key, value, wor
     assert key in err and words in err
 
 
-def test_stepwise_routers_turn_and_refuse_acceleration(monkeypatch):
+def test_stepwise_routers_turn_and_accelerate(monkeypatch):
     monkeypatch.setitem(ROUTING.classes, "test-policy", Descend)
     def run(**robots):
         sc = inline_scenario(LOOP, duration_s=600, policies={"routing": "test-policy"},
@@ -133,5 +133,12 @@ def test_stepwise_routers_turn_and_refuse_acceleration(monkeypatch):
         return simulate(sc).events()
     df = run(turn_s=1)
     assert check_log(df) == [] and (df["event"] == "turn").sum() > 0
-    with pytest.raises(InputError, match="robots.accel.*not supported yet"):
-        run(accel=1)
+    plain, slow = run(), run(accel=0.5)  # a run from rest takes speed / accel = 2 s more
+    assert check_log(slow) == []
+    def first_run(d):  # the first task of the run (the same in both) and its robot's first move
+        task = d[d["event"] == "task_assigned"].iloc[0]
+        moves = d[(d["event"] == "move") & (d["agent"] == task["agent"]) & (d["t"] >= task["t"])]
+        return task["agent"], float(task["t"]), float(moves["t"].iloc[0])
+    (a0, t0, m0), (a1, t1, m1) = first_run(plain), first_run(slow)
+    assert (a0, t0) == (a1, t1) and m1 == pytest.approx(m0 + 2.0)
+    assert (slow["event"] == "order_completed").sum() <= (plain["event"] == "order_completed").sum()

@@ -203,3 +203,14 @@ def test_without_a_battery_nothing_drains_and_the_clock_stays_as_before():
     _, _, _, _, info = env.step({"robot-0": action_to(env, "robot-0", (1, 0))})
     assert "soc" not in info["robot-0"] and env.batteries == {}
     assert env.world.env.now == 0.0  # the clock stands at the last human event (none here), as before
+
+
+def test_the_training_envs_refuse_acceleration_they_do_not_model():
+    from learning.goal_env import GoalNavEnv
+    from warehouse_ops.errors import InputError
+    from warehouse_ops.simulation import build_layout
+    sc = load_scenario("scenarios/demo.yaml", ["robots.accel=1"])
+    layout = build_layout(sc)
+    for make in (lambda: MultiRobotEnv(sc, layout), lambda: GoalNavEnv(sc, layout)):
+        with pytest.raises(InputError, match="robots.accel.*not modelled yet.*--set robots.accel=null"):
+            make()

@@ -101,8 +101,8 @@ def face(robot, cell, motion: Motion):
         yield w.env.timeout(motion.turn_s)
 
 
-def refuse_accel(world) -> None:
-    """``robots.accel`` is not supported yet by the step-by-step (learned) routers: an input error naming the key."""
-    if world.config.robots.accel is not None:
-        raise InputError(f"{world.config.where('robots.accel')}: acceleration is not supported yet by the "
-                         f"{world.config.policies.routing!r} router (robots stepping a cell a tick); leave robots.accel out")
+def refuse_accel(scenario, who: str) -> None:
+    """``robots.accel`` is not modelled yet by *who* (the training environments): an input error naming the key."""
+    if scenario.robots.accel is not None:
+        raise InputError(f"{scenario.where('robots.accel')}: acceleration is not modelled yet by {who}; train "
+                         f"without it (--set robots.accel=null) and run the trained policy with it")

@@ -25,7 +25,7 @@ import simpy
 
 from ..distances import DistanceMaps
 from ..layout import Cell, Layout
-from ..motion import Motion, face, refuse_accel
+from ..motion import HEADINGS, Motion, face
 from .astar import AStarRouter
 from .base import Router
 from .paths import drive
@@ -59,8 +59,7 @@ class StepwiseRouter(Router):
         raise NotImplementedError
 
     def attach(self, world) -> None:
-        """See the simulator's clock and who holds which cell (humans by name); no acceleration yet."""
-        refuse_accel(world)
+        """See the simulator's clock and who holds which cell (humans by name)."""
         self.fallback.attach(world)
         self._env = world.env
         self.holder = world.traffic.holder
@@ -113,7 +112,10 @@ class StepwiseRouter(Router):
 
         The safety layer refuses a chosen move into a taken cell (the robot
         stays a tick, logged ``blocked``); so is a choice that is not a free
-        neighbour. A tick the robot stands, by choice or refused, is logged
+        neighbour. With ``robots.turn_s`` a move in a new direction turns
+        first; with ``robots.accel`` a move that does not continue the last
+        tick's move (a run from rest) first takes ``speed / accel`` seconds, a
+        run's extra time in the trapezoid, then the robot moves a cell a tick. A tick the robot stands, by choice or refused, is logged
         ``wait`` (once per run of standing ticks), so ``wait_s`` counts it as
         it counts the planners' waits.
         """
@@ -121,7 +123,8 @@ class StepwiseRouter(Router):
         env, clock, traffic, name = w.env, w.clock, w.traffic, robot.name
         step_s = clock.step_s
         motion = Motion.of(w.config.robots)
-        waiting = False
+        restart_s = 0.0 if motion.accel is None else motion.speed / motion.accel
+        waiting, moving = False, None  # moving: the heading of the last tick's move (None: it stood)
         for _ in range(self.step_budget(robot.cell, goal)):
             if robot.cell == goal or (until is not None and until.triggered):
                 return
@@ -131,12 +134,17 @@ class StepwiseRouter(Router):
             nxt = yield self.decide(name, robot.cell, goal)
             cell = robot.cell
             x, y = cell
-            if motion.turn_s and nxt in self.layout.neighbours(cell):  # turn first, then try the move
-                yield from face(robot, nxt, motion)
-            if nxt != cell and nxt in self.layout.neighbours(cell) and traffic.step(name, nxt):
+            step = HEADINGS.get((nxt[0] - x, nxt[1] - y)) if nxt in self.layout.neighbours(cell) else None
+            if step is not None:
+                if motion.turn_s:  # turn first, then try the move
+                    yield from face(robot, nxt, motion)
+                if restart_s and step != moving:  # a run from rest: the speed-up first, as astar charges it
+                    yield env.timeout(restart_s)
+            if step is not None and traffic.step(name, nxt):
                 robot.left_cell()
-                waiting = False
+                waiting, moving = False, step
             else:
+                moving = None
                 other = None if nxt == cell else traffic.holder.get(nxt)  # who refused it, if anyone
                 if nxt != cell:
                     w.log.add(env.now, "blocked", name, x, y, other=other)
