@@ -10,8 +10,10 @@ move is applied as the simulator's safety layer would (a taken cell is
 refused), then the world runs to the next tick. With ``robots.turn_s`` the
 learner turns on the spot first, as the simulator's robots do: a move in a new
 direction waits ``turn_s`` per 90 degrees, then the world runs to the next
-tick after the move, so that step lasts (and is charged) more ticks. The
-observation has no heading: the policy is heading-blind (docs/simulation.md
+tick after the move, so that step lasts (and is charged) more ticks. With
+``robots.accel`` a move that does not continue the last step's move (a run
+from rest) first waits ``speed / accel`` more, as the simulator's stepwise
+robots do. The observation has no heading: the policy is heading-blind (docs/simulation.md
 measures what that costs).
 
 With ``robots.battery`` the learner drains a battery, the simulator's own
@@ -46,7 +48,7 @@ from warehouse_ops.energy import Battery, Stranded
 from warehouse_ops.errors import InputError
 from warehouse_ops.eventlog import EventLog
 from warehouse_ops.layout import Cell, Layout
-from warehouse_ops.motion import HEADINGS, START_HEADING, refuse_accel
+from warehouse_ops.motion import HEADINGS, START_HEADING
 from warehouse_ops.routing.egocentric import ACTIONS, MOVES, EgocentricView, ViewSpec
 from warehouse_ops.routing.stepwise import Ask, StepwiseRouter
 from warehouse_ops.routing.turning import quarter_of, quarters
@@ -160,7 +162,6 @@ class GoalNavEnv(gym.Env):
                  render_mode: str | None = None, distances: DistanceMaps | None = None):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
-        refuse_accel(scenario, "the dqn training environment (GoalNavEnv)")
         self.scenario, self.layout, self.view_spec = scenario, layout, spec
         self.robots, self.humans, self.rewards, self.holdout = robots, humans, rewards, holdout
         self.render_mode = render_mode
@@ -171,7 +172,12 @@ class GoalNavEnv(gym.Env):
             raise InputError(f"{layout.source}: goal-conditioned navigation needs at least two connected free cells")
         self.step_s = 1.0 / scenario.robots.speed
         self.turn_s = scenario.robots.turn_s
+        accel = scenario.robots.accel
+        self.restart_s = 0.0 if accel is None else scenario.robots.speed / accel
+        """with ``robots.accel``, a move from rest first takes this long, as in the simulator's stepwise robots"""
         self.heading = quarter_of(START_HEADING)
+        self.moving: int | None = None
+        """the heading of the last step's move (None: it stood)"""
         self.battery: Battery | None = None
         """the learner's, this trip (``robots.battery``)"""
         self.stranded = False
@@ -201,7 +207,7 @@ class GoalNavEnv(gym.Env):
             raise ValueError(f"start {start} must be a free cell of the main region that no agent holds")
         world.traffic.place(LEARNER, start)
         self.world = world
-        self.heading = quarter_of(START_HEADING)
+        self.heading, self.moving = quarter_of(START_HEADING), None
 
     def draw_goal(self, start: Cell) -> Cell:
         """A random goal in the main region, not *start*, the pair not held out."""
@@ -266,6 +272,7 @@ class GoalNavEnv(gym.Env):
             dx, dy = MOVES[int(action)]
             nxt = (cell[0] + dx, cell[1] + dy)
             event = "wall" if not self.layout.is_free(nxt) else self._drive(nxt, HEADINGS[(dx, dy)] // 90)
+        self.moving = self.heading if event == "move" else None
         ticks = math.ceil((w.env.now - start + self.step_s) / self.step_s - 1e-9)  # the turn, then the move's tick
         w.env.run(until=start + ticks * self.step_s)
         if self._flat():
@@ -284,8 +291,10 @@ class GoalNavEnv(gym.Env):
         return self.observation(), float(reward), terminated, truncated, info
 
     def _drive(self, nxt: Cell, heading: int) -> str:
-        """Turn to *heading*, then move into the free neighbour *nxt* (metered, with a battery): the event."""
+        """Turn to *heading* (and speed up from rest), then move into the free neighbour *nxt* (metered): the event."""
         self._turn(heading)
+        if self.restart_s and heading != self.moving:  # a run from rest: its speed-up first
+            self.world.env.run(until=self.world.env.now + self.restart_s)
         if self._flat():
             return "battery_empty"  # ran flat while turning: it stays
         if not self.world.traffic.step(LEARNER, nxt):

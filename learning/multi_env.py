@@ -31,7 +31,7 @@ from warehouse_ops.energy import Battery, Stranded
 from warehouse_ops.eventlog import EventLog
 from warehouse_ops.layout import Cell, Layout
 from warehouse_ops.lifelong import lifelong_cells
-from warehouse_ops.motion import HEADINGS, START_HEADING, refuse_accel
+from warehouse_ops.motion import HEADINGS, START_HEADING
 from warehouse_ops.routing import local_view
 from warehouse_ops.routing.stepwise import StepwiseRouter
 from warehouse_ops.routing.turning import quarter_of, quarters
@@ -79,11 +79,13 @@ class MultiRobotEnv(ParallelEnv):
       made before it); a move into a wall, rack, robot or human is a
       collision (refused, penalised); then the humans walk until the next
       tick, by their SimPy processes (they never enter a taken cell).
-    * Turns (``robots.turn_s`` > 0): a move in a new direction first turns
-      the robot on the spot for ⌈q · turn_s / tick⌉ ticks (q quarter turns;
-      event ``turn``, the step cost each tick, its actions meanwhile
-      ignored), then the move is tried, as a stepwise robot in the
-      simulator spends its turn and its move; the view has no heading.
+    * Turns (``robots.turn_s`` > 0) and acceleration (``robots.accel``): a
+      move in a new direction first turns the robot on the spot, and a move
+      that does not continue the last tick's move first speeds up, for
+      ⌈(q · turn_s + speed / accel) / tick⌉ ticks (q quarter turns; the
+      speed-up only from rest; event ``turn``, the step cost each tick, its
+      actions meanwhile ignored), then the move is tried, as a stepwise
+      robot in the simulator spends them; the view has no heading.
     * Batteries (``robots.battery``): a robot whose charge reaches 0 in a tick
       (at its move, or standing until the next tick) is stranded: event
       ``battery_empty``, terminated, the step cost, its move's progress and
@@ -113,7 +115,6 @@ class MultiRobotEnv(ParallelEnv):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
         if scenario.robots.count < 1:
             raise ValueError(f"{scenario.source}: key robots.count: the multi-robot env needs at least one robot")
-        refuse_accel(scenario, "the qtables training environment (MultiRobotEnv)")
         self.battery = scenario.robots.battery
         """``robots.battery``: the env's robots drain it (the World runs without: no charging)"""
         self.scenario = scenario.model_copy(update={
@@ -208,6 +209,8 @@ class MultiRobotEnv(ParallelEnv):
         self.tick = 0
         self.step_s = 1.0 / self.scenario.robots.speed
         self.heading = dict.fromkeys(self.agents, quarter_of(START_HEADING))
+        self._moving: dict[str, int | None] = dict.fromkeys(self.agents)
+        """each robot's heading of its last tick's move (None: it stood)"""
         self._turning: dict[str, tuple[int, Cell]] = {}
         self.batteries = {a: Battery(self.battery, world.env) for a in self.agents} if self.battery else {}
         self.stranded: set[str] = set()
@@ -275,6 +278,7 @@ class MultiRobotEnv(ParallelEnv):
             self.near_misses[agent] += 1
         self._was_near[agent] = self._is_near(agent)
         self._moves[agent] += event in ("move", "goal")
+        self._moving[agent] = self.heading[agent] if event in ("move", "goal") else None
         if self.batteries and self._runs_flat(agent, event in ("move", "goal")):
             event = "battery_empty"
             reward += r.battery_empty
@@ -310,10 +314,12 @@ class MultiRobotEnv(ParallelEnv):
         self.stranded.add(agent)
 
     def _turned(self, agent: str, cell: Cell, nxt: Cell) -> Cell | None:
-        """The cell *agent* tries to move into this tick (its own: a wait), or None while it turns.
+        """The cell *agent* tries to move into this tick (its own: a wait), or None while it turns (or speeds up).
 
-        A move into a free neighbour in a new direction starts a turn; the
-        move comes at the end of it, whatever the agent asks meanwhile.
+        A move into a free neighbour in a new direction starts a turn, and
+        with ``robots.accel`` a move that does not continue the last tick's
+        move first speeds up for ``speed / accel``; the move comes at the end
+        of those ticks, whatever the agent asks meanwhile.
         """
         if agent in self._turning:
             ticks, target = self._turning.pop(agent)
@@ -321,15 +327,18 @@ class MultiRobotEnv(ParallelEnv):
                 self._turning[agent] = (ticks - 1, target)
                 return None
             return target
-        turn_s = self.scenario.robots.turn_s
-        if not turn_s or nxt == cell or not self.layout.is_free(nxt):
+        robots = self.scenario.robots
+        if (not robots.turn_s and robots.accel is None) or nxt == cell or not self.layout.is_free(nxt):
             return nxt
         heading = HEADINGS[(nxt[0] - cell[0], nxt[1] - cell[1])] // 90
         q = quarters(self.heading[agent], heading)
         self.heading[agent] = heading
-        if not q:
+        hold = q * robots.turn_s  # turn first, then (from rest) speed up, as the simulator's stepwise robots
+        if robots.accel is not None and heading != self._moving[agent]:
+            hold += robots.speed / robots.accel
+        if not hold:
             return nxt
-        self._turning[agent] = (math.ceil(q * turn_s / self.step_s - 1e-9), nxt)
+        self._turning[agent] = (math.ceil(hold / self.step_s - 1e-9), nxt)
         return None
 
     def _trip_done(self, agent: str) -> None:

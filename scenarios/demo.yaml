@@ -26,7 +26,7 @@ robots:
   count: 8
   # Assumed motion (docs/simulation.md, "Assumptions of the bundled scenarios"): a goods-to-person
   # robot on cells of about 1 m at 1 m/s (robots.speed 1) takes ~1 s per quarter turn. No
-  # robots.accel: make demo trains dqn on it, and training does not model it yet.
+  # robots.accel: the demo's quoted figures were measured at instant speed (--set robots.accel=1 adds it).
   turn_s: 1
 humans:
   count: 2

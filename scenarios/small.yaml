@@ -22,7 +22,7 @@ robots:
   count: 20
   # Assumed motion (docs/simulation.md, "Assumptions of the bundled scenarios"): a goods-to-person
   # robot on cells of about 1 m at 1 m/s (robots.speed 1) takes ~1 s per quarter turn. No
-  # robots.accel: the docs train learned policies on it, and training does not model it yet.
+  # robots.accel: the figures quoted for it were measured at instant speed (--set robots.accel=1 adds it).
   turn_s: 1
 humans:
   count: 4

@@ -205,12 +205,30 @@ def test_without_a_battery_nothing_drains_and_the_clock_stays_as_before():
     assert env.world.env.now == 0.0  # the clock stands at the last human event (none here), as before
 
 
-def test_the_training_envs_refuse_acceleration_they_do_not_model():
-    from learning.goal_env import GoalNavEnv
-    from warehouse_ops.errors import InputError
+def test_the_training_envs_speed_up_a_run_from_rest_as_the_simulator_does():
+    from learning.goal_env import MOVES, WAIT, GoalNavEnv
     from warehouse_ops.simulation import build_layout
-    sc = load_scenario("scenarios/demo.yaml", ["robots.accel=1"])
-    layout = build_layout(sc)
-    for make in (lambda: MultiRobotEnv(sc, layout), lambda: GoalNavEnv(sc, layout)):
-        with pytest.raises(InputError, match="robots.accel.*not modelled yet.*--set robots.accel=null"):
-            make()
+    sc = load_scenario("scenarios/demo.yaml", ["robots.accel=0.5", "robots.turn_s=0", "robots.count=1",
+                                               "humans.count=0"])
+    multi = MultiRobotEnv(sc, tasks="random")
+    multi.reset(seed=3)
+    agent = multi.agents[0]
+    cell = multi.world.traffic.position[agent]
+    action = next(a for a in range(local_view.N_ACTIONS)
+                  if (t := local_view.target(cell, a, multi._frames[agent])) != cell and multi.layout.is_free(t))
+    events = [multi.step({agent: action})[4][agent]["event"] for _ in range(3)]
+    assert events[:2] == ["turn", "turn"] and events[2] in ("move", "goal"), events  # 2 s = 2 ticks from rest
+    env = GoalNavEnv(sc, build_layout(sc), robots=0, humans=0)
+    env.reset(seed=1)
+    free = [a for a in range(len(MOVES)) if a != WAIT
+            and env.layout.is_free((env.cell[0] + MOVES[a][0], env.cell[1] + MOVES[a][1]))]
+    times = []
+    for _ in range(2):
+        start = env.world.env.now
+        info = env.step(free[0])[4]
+        times.append(env.world.env.now - start)
+        if info["event"] != "move":
+            break
+    assert times[0] == pytest.approx(3.0)  # the 2 s speed-up, then the move's tick
+    if len(times) == 2:
+        assert times[1] == pytest.approx(1.0), "in motion: a cell a tick"
