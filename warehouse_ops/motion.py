@@ -16,7 +16,6 @@ import math
 from functools import lru_cache
 from typing import NamedTuple
 
-from .errors import InputError
 
 HEADINGS = {(0, -1): 0, (1, 0): 90, (0, 1): 180, (-1, 0): 270}
 """Degrees of the heading of a one-cell step (dx, dy)."""
@@ -99,10 +98,3 @@ def face(robot, cell, motion: Motion):
         robot.heading = (robot.heading + step) % 360
         w.log.add(w.env.now, "turn", robot.name, x, y, value=float(robot.heading))
         yield w.env.timeout(motion.turn_s)
-
-
-def refuse_accel(scenario, who: str) -> None:
-    """``robots.accel`` is not modelled yet by *who* (the training environments): an input error naming the key."""
-    if scenario.robots.accel is not None:
-        raise InputError(f"{scenario.where('robots.accel')}: acceleration is not modelled yet by {who}; train "
-                         f"without it (--set robots.accel=null) and run the trained policy with it")
