@@ -152,19 +152,14 @@ class Chargers:
         for x, y in self.cells:
             world.log.add(0.0, "charger", None, x, y)
 
-    def by_distance(self, cell) -> list[int]:
-        """Charger indices, nearest to *cell* first (true path length; ties: charger order)."""
+    def by_distance(self, cell) -> list[tuple[int, int]]:
+        """(true path length, charger index) of the chargers reachable from *cell*, nearest first (ties: index)."""
         dist = [int(self.world.distances.to(c)[cell[1], cell[0]]) for c in self.cells]
-        return sorted((i for i in range(len(dist)) if dist[i] >= 0), key=lambda i: (dist[i], i))
+        return sorted((d, i) for i, d in enumerate(dist) if d >= 0)
 
     def free_near(self, cell, cells: int) -> bool:
         """Whether a free charger is at most *cells* away from *cell*."""
-        for i in self.by_distance(cell):
-            if self.world.distances.to(self.cells[i])[cell[1], cell[0]] > cells:
-                return False
-            if self._free(i):
-                return True
-        return False
+        return any(self._free(i) for d, i in self.by_distance(cell) if d <= cells)
 
     def _free(self, i: int) -> bool:
         slot = self.slots[i]
@@ -176,7 +171,7 @@ class Chargers:
         Returns (index, request); :class:`Stranded` if the idle drain empties
         the battery before one comes free.
         """
-        order = self.by_distance(robot.cell)
+        order = [i for _, i in self.by_distance(robot.cell)]
         free = [i for i in order if self._free(i)]
         if free:
             req = self.slots[free[0]].request()
