@@ -74,7 +74,7 @@ def compare_command(args) -> int:
     routing = parse_names(args.routing, "--routing", ROUTING)
     slotting = parse_names(args.slotting or scenario.policies.slotting, "--slotting", SLOTTING)
     layout = build_layout(scenario)
-    variants = scenario_variants(args.scenario, sets, args.vary, layout, build_layout)
+    variants = scenario_variants(args.scenario, sets, args.vary, layout)
     say = lambda text: print(text, file=sys.stderr)  # noqa: E731
     given = dirs_by_policy(args.policy)
     out = Path(args.out) if args.out else default_out("compare", scenario.name)

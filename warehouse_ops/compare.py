@@ -30,11 +30,12 @@ from . import __version__, limits
 from .errors import InputError, cut, shown
 from .layout import Layout
 from .outputs import write_json
+from .overrides import Flagged
 from .parallel import run_jobs
 from .policy_cache import ensure_trained, is_learned
 from .report.compare_data import RunExtract, extract_run
 from .report.data import NICE_BINS_S, bin_edges
-from .scenario import Scenario, dump_scenario
+from .scenario import Scenario, dump_scenario, load_scenario
 from .summary import ID_COLUMNS, summarise
 
 
@@ -225,10 +226,9 @@ def run_comparison(scenario: Scenario, layout: Layout, routing: list[str], slott
     return Comparison(combos, seeds, kpis, summary, extracts, edges, wall, meta)
 
 
-def scenario_variants(path: Path, sets: list, vary: str | None, layout: Layout, build_layout) -> dict[str, Scenario]:
+def scenario_variants(path: Path, sets: list, vary: str | None, layout: Layout) -> dict[str, Scenario]:
     """``--vary``'s variants: ``KEY=VALUE`` -> the scenario with that override; each must keep *layout*'s floor."""
-    from .overrides import Flagged
-    from .scenario import load_scenario
+    from .simulation import build_layout  # as run_job imports simulate: when it is needed
     if vary is None:
         return {}
     key, values = parse_vary(vary)
