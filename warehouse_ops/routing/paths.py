@@ -79,7 +79,7 @@ def drive_in_motion(robot, goal: Cell, plan, until, motion: Motion):
         nxt = path[i]
         if not run:  # at rest: face the next cell, then plan the run's speed profile
             cell = position[name]
-            if HEADINGS[nxt[0] - cell[0], nxt[1] - cell[1]] != robot.heading:
+            if HEADINGS[nxt[0] - cell[0], nxt[1] - cell[1]] != robot.heading:  # face()'s own test, without a generator
                 yield from face(robot, nxt, motion)
                 if until is not None and until.triggered:
                     return

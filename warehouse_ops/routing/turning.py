@@ -105,8 +105,8 @@ def plan_turning(free: np.ndarray, dmap: np.ndarray, start: Cell, goal: Cell, he
         return None
     blocked = np.fromiter((y * width + x for x, y in avoid), dtype=np.int64, count=len(avoid)) if avoid else _NONE
     cells = _compiled_search()(free.ravel().view(np.uint8), dmap.ravel(), width, start[1] * width + start[0],
-                    quarter_of(heading_deg), goal[1] * width + goal[0], blocked, *map(float, costs), _TURNS_LEFT, _QUARTERS,
-                    *_scratch(free.size))
+                               quarter_of(heading_deg), goal[1] * width + goal[0], blocked, *map(float, costs),
+                               _TURNS_LEFT, _QUARTERS, *_scratch(free.size))
     if not len(cells):
         return None
     table = cell_table(width, height)
@@ -115,8 +115,6 @@ def plan_turning(free: np.ndarray, dmap: np.ndarray, start: Cell, goal: Cell, he
 
 _NONE = np.zeros(0, dtype=np.int64)
 """No cell to avoid."""
-
-
 _TURNS_LEFT = np.array([[[turns_left(h, sx, sy) for sy in (-1, 0, 1)] for sx in (-1, 0, 1)] for h in (0, 1, 2, 3, FREE)],
                        dtype=np.int64)
 """:func:`turns_left` by heading (index 4: :data:`FREE`) and the signs of dx, dy plus one."""
