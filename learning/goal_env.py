@@ -48,7 +48,7 @@ from warehouse_ops.energy import Battery, Stranded
 from warehouse_ops.errors import InputError
 from warehouse_ops.eventlog import EventLog
 from warehouse_ops.layout import Cell, Layout
-from warehouse_ops.motion import HEADINGS, START_HEADING
+from warehouse_ops.motion import HEADINGS, START_HEADING, Motion
 from warehouse_ops.routing.egocentric import ACTIONS, MOVES, EgocentricView, ViewSpec
 from warehouse_ops.routing.stepwise import Ask, StepwiseRouter
 from warehouse_ops.routing.turning import quarter_of, quarters
@@ -172,8 +172,7 @@ class GoalNavEnv(gym.Env):
             raise InputError(f"{layout.source}: goal-conditioned navigation needs at least two connected free cells")
         self.step_s = 1.0 / scenario.robots.speed
         self.turn_s = scenario.robots.turn_s
-        accel = scenario.robots.accel
-        self.restart_s = 0.0 if accel is None else scenario.robots.speed / accel
+        self.restart_s = Motion.of(scenario.robots).restart_s
         """with ``robots.accel``, a move from rest first takes this long, as in the simulator's stepwise robots"""
         self.heading = quarter_of(START_HEADING)
         self.moving: int | None = None

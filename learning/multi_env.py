@@ -31,7 +31,7 @@ from warehouse_ops.energy import Battery, Stranded
 from warehouse_ops.eventlog import EventLog
 from warehouse_ops.layout import Cell, Layout
 from warehouse_ops.lifelong import lifelong_cells
-from warehouse_ops.motion import HEADINGS, START_HEADING
+from warehouse_ops.motion import HEADINGS, START_HEADING, Motion
 from warehouse_ops.routing import local_view
 from warehouse_ops.routing.stepwise import StepwiseRouter
 from warehouse_ops.routing.turning import quarter_of, quarters
@@ -335,7 +335,7 @@ class MultiRobotEnv(ParallelEnv):
         self.heading[agent] = heading
         hold = q * robots.turn_s  # turn first, then (from rest) speed up, as the simulator's stepwise robots
         if robots.accel is not None and heading != self._moving[agent]:
-            hold += robots.speed / robots.accel
+            hold += Motion.of(robots).restart_s
         if not hold:
             return nxt
         self._turning[agent] = (math.ceil(hold / self.step_s - 1e-9), nxt)

@@ -35,6 +35,11 @@ class Motion(NamedTuple):
         return cls(robots.turn_s, robots.accel, robots.speed)
 
     @property
+    def restart_s(self) -> float:
+        """Seconds a run from rest takes beyond its cells at top speed: ``speed / accel`` (0 at instant speed)."""
+        return 0.0 if self.accel is None else self.speed / self.accel
+
+    @property
     def plain(self) -> bool:
         """Free turns and instant speed: today's timing."""
         return self.turn_s == 0 and self.accel is None

@@ -123,7 +123,7 @@ class StepwiseRouter(Router):
         env, clock, traffic, name = w.env, w.clock, w.traffic, robot.name
         step_s = clock.step_s
         motion = Motion.of(w.config.robots)
-        restart_s = 0.0 if motion.accel is None else motion.speed / motion.accel
+        restart_s = motion.restart_s
         waiting, moving = False, None  # moving: the heading of the last tick's move (None: it stood)
         for _ in range(self.step_budget(robot.cell, goal)):
             if robot.cell == goal or (until is not None and until.triggered):

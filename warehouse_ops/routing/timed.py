@@ -56,8 +56,7 @@ class TimedRouter(Router):
         robots, step_s = world.config.robots, world.clock.step_s
         if robots.turn_s > 0:
             self.turn_ticks = tuple(math.ceil(q * robots.turn_s / step_s - 1e-9) for q in (1, 2))
-        if robots.accel is not None:
-            self.restart_ticks = math.ceil(robots.speed / robots.accel / step_s - 1e-9)
+        self.restart_ticks = math.ceil(Motion.of(robots).restart_s / step_s - 1e-9)  # 0 at instant speed
 
     @property
     def directional(self) -> bool:

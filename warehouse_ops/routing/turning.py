@@ -52,8 +52,7 @@ class TurnCosts(NamedTuple):
     @classmethod
     def of(cls, motion: Motion) -> TurnCosts:
         """The costs of a scenario's motion: a cell at top speed, a quarter turn, a restart from rest."""
-        restart = 0.0 if motion.accel is None else motion.speed / motion.accel
-        return cls(1.0 / motion.speed, motion.turn_s, restart)
+        return cls(1.0 / motion.speed, motion.turn_s, motion.restart_s)
 
 
 def quarters(a: int, b: int) -> int:
