@@ -7,7 +7,8 @@ Re-runnable as the reports change: it renders what is on disk, in Debian's headl
     .venv/bin/python docs/screenshots.py --sweep DIR     # a sweep folder already run, instead of a fresh one
 
 Without ``--sweep`` it runs ``scenarios/sweeps/quick_robots.yaml`` into a temporary folder (about a
-minute on 2 cores). Writes ``docs/compare-report.png`` and ``docs/sweep-report.png``.
+minute on 2 cores). Writes ``docs/compare-report.png``, ``docs/compare-replay.png`` (the compare report's
+replay section, at its first frame) and ``docs/sweep-report.png``.
 """
 from __future__ import annotations
 
@@ -23,6 +24,8 @@ from chromium import Chromium, find_browser  # noqa: E402
 
 WIDTH, TOP = 1400, 1300
 """the window width and the height of the page top shot, in CSS pixels"""
+REPLAY_HEIGHT = 760
+"""the height of the replay shot, in CSS pixels"""
 QUICK_SWEEP = ROOT / "scenarios" / "sweeps" / "quick_robots.yaml"
 
 
@@ -35,6 +38,16 @@ def shoot(browser: Chromium, page: Path, png: Path) -> Path:
                      "&& document.readyState === 'complete'")
     print(png.relative_to(ROOT))
     return browser.screenshot(png, height=TOP)
+
+
+def shoot_replay(browser: Chromium, png: Path) -> Path:
+    """Save the open compare report's replay section, from its heading down :data:`REPLAY_HEIGHT` pixels, to *png*."""
+    top = browser.evaluate("[...document.querySelectorAll('h2')].find(h => h.textContent === 'Replay')"
+                           "?.getBoundingClientRect().top + window.scrollY - 16")
+    if top is None:
+        raise SystemExit("the compare report has no replay section")
+    print(png.relative_to(ROOT))
+    return browser.screenshot(png, height=REPLAY_HEIGHT, top=top)
 
 
 def run_sweep(folder: Path) -> Path:
@@ -54,6 +67,7 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit("no chromium/chromedriver found: apt-get install chromium chromium-driver")
     with tempfile.TemporaryDirectory() as tmp, Chromium(*found, width=WIDTH, height=TOP) as browser:
         shoot(browser, args.compare / "report.html", ROOT / "docs" / "compare-report.png")
+        shoot_replay(browser, ROOT / "docs" / "compare-replay.png")
         sweep = args.sweep / "report.html" if args.sweep else run_sweep(Path(tmp) / "sweep")
         shoot(browser, sweep, ROOT / "docs" / "sweep-report.png")
     return 0

@@ -25,9 +25,10 @@ storage:
 robots:
   count: 8
   # Assumed motion (docs/simulation.md, "Assumptions of the bundled scenarios"): a goods-to-person
-  # robot on cells of about 1 m at 1 m/s (robots.speed 1) takes ~1 s per quarter turn. No
-  # robots.accel: the demo's quoted figures were measured at instant speed (--set robots.accel=1 adds it).
+  # robot on cells of about 1 m at 1 m/s (robots.speed 1) takes ~1 s per quarter turn and
+  # speeds up and brakes at ~1 m/s^2.
   turn_s: 1
+  accel: 1
 humans:
   count: 2
 orders:

@@ -96,10 +96,10 @@ class Chromium:
         except TimeoutException:
             return self.evaluate(expression)
 
-    def screenshot(self, path: Path, height: int | None = None) -> Path:
-        """A PNG of the whole page, or of its top *height* pixels."""
-        full = self.evaluate("document.documentElement.scrollHeight")
-        clip = {"x": 0, "y": 0, "width": self.width, "height": min(full, height or full), "scale": 1}
+    def screenshot(self, path: Path, height: int | None = None, top: float = 0.0) -> Path:
+        """A PNG of the whole page from *top* (CSS pixels) down, or of the *height* pixels there."""
+        full = self.evaluate("document.documentElement.scrollHeight") - top
+        clip = {"x": 0, "y": top, "width": self.width, "height": min(full, height or full), "scale": 1}
         data = self._web.execute_cdp_cmd("Page.captureScreenshot",
                                          {"format": "png", "clip": clip, "captureBeyondViewport": True})
         path = Path(path)

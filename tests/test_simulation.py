@@ -105,8 +105,8 @@ def test_kpis_json_agrees_with_the_log(tmp_path):
 # Golden KPIs of the demo scenario at its pinned seed, 15 simulated minutes (its 300 s warm-up included).
 # A change here means the simulation's behaviour changed: check why, then re-pin (last: demo.yaml's 1 s turns).
 GOLDEN_DEMO_900 = {
-    "orders_arrived": 49, "orders_completed": 29, "travel_cells": 2379, "blocked_moves": 204,
-    "near_misses": 92, "deadlocks": 100,
+    "orders_arrived": 43, "orders_completed": 23, "travel_cells": 1964, "blocked_moves": 239,
+    "near_misses": 88, "deadlocks": 87,
 }
 
 
@@ -114,4 +114,4 @@ def test_golden_kpis_demo():
     k = simulate(load_scenario("scenarios/demo.yaml", ["duration_s=900"])).kpis
     got = {key: k[key] for key in GOLDEN_DEMO_900}
     assert got == GOLDEN_DEMO_900
-    assert k["cycle_time_mean_s"] == pytest.approx(185.595698, abs=1e-6)
+    assert k["cycle_time_mean_s"] == pytest.approx(237.538715, abs=1e-6)
