@@ -110,7 +110,7 @@ def test_a_battery_that_never_runs_low_changes_nothing():
 
 
 def test_a_battery_too_small_strands_robots_where_they_stand():
-    sc, result = run(scenario({"capacity": 20, "low": 0.5}))
+    sc, result = run(scenario({"capacity": 20, "low": 0.5, "task_margin": 0}))  # no pre-task check: both run flat
     df = result.frame
     empty = df[df["event"] == "battery_empty"]
     assert len(empty) == 2 and result.kpis["battery_empty"] == 2
@@ -120,6 +120,28 @@ def test_a_battery_too_small_strands_robots_where_they_stand():
         last_move = rows[rows["event"] == "move"].iloc[-1]
         assert (last_move.x, last_move.y) == (r.x, r.y)  # it holds its cell
     assert check_log(df, result.layout.free, sc.robots.battery) == []  # flat, but logged as such
+
+
+def test_a_robot_charges_before_a_task_its_charge_does_not_cover_instead_of_running_flat_mid_task():
+    def run_one(margin: float) -> list[tuple]:
+        sc = scenario({"capacity": 30, "low": 0.05, "task_margin": margin}, count=1)
+        sc["duration_s"] = 60
+        df = run(sc)[1].frame
+        assert check_log(df, parse_layout_text(LAYOUT).free, scenario_from_dict(sc).robots.battery) == []
+        return timeline(df, ENERGY + ("task_assigned", "task_done"), until=60)
+    # without the check (task_margin 0) it starts its fifth task at 0.1, above low, and runs flat on it
+    assert run_one(0)[-3:] == [(38.0, "task_done", "robot-0", None), (38.0, "task_assigned", "robot-0", None),
+                               (42.0, "battery_empty", "robot-0", 0.0)]
+    assert run_one(1.25)[3:9] == [
+        (20.0, "task_done", "robot-0", None),
+        # 16 of 30 left, far above low, but the next task's 6 cells and the 7 on to the charger, x 1.25, need 16.25:
+        # the task goes back (nothing logged) and the robot charges first
+        (20.0, "charge_request", "robot-0", 0.533333),
+        (20.0, "charge_assigned", "robot-0", 0.533333),
+        (27.0, "charge_start", "robot-0", 0.3),
+        (36.0, "charge_end", "robot-0", 0.9),
+        (36.0, "task_assigned", "robot-0", None),  # then serves it
+    ]
 
 
 def test_a_robot_that_runs_flat_while_queueing_gives_up_its_place_at_the_charger():

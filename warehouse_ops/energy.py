@@ -4,7 +4,8 @@ A robot starts full (``capacity``). Each cell it enters costs ``per_cell``,
 or ``per_cell_loaded`` while it carries units (from a ``pick`` or ``receive``
 to the ``handover`` or ``drop`` that empties it); each second without a task
 and off a charger costs ``idle_per_s``. At or below ``low`` (checked after
-each task, and by an alarm while it idles), or with ``robots.charging:
+each task, and by an alarm while it idles), before a task its charge does
+not cover (:func:`charge_first`: the task is handed back), or with ``robots.charging:
 opportunistic`` also when it becomes idle below ``high`` within
 ``near_cells`` of a free charger, it leaves the dispatcher's idle robots and
 goes to charge: it takes the nearest free charger, or (all taken) stands by
@@ -95,6 +96,14 @@ class Battery:
         """Without a task, off a charger: idle drain from now."""
         self.energy, self.since = self.level(), self.env.now
 
+    def due(self) -> bool:
+        """At or below ``low``: time to charge."""
+        return self.soc() <= self.config.low
+
+    def to_high_s(self) -> float:
+        """Seconds on a charger from now up to ``high`` (0 at or above it)."""
+        return max(0.0, self.config.high * self.config.capacity - self.level()) / self.config.charge_per_s
+
     def seconds_to(self, share: float) -> float:
         """Idle seconds until the charge is down to *share* of capacity (inf without idle drain)."""
         rate = self.config.idle_per_s
@@ -165,31 +174,46 @@ class Chargers:
         slot = self.slots[i]
         return slot.count == 0 and not slot.queue
 
+    def request(self, cell) -> tuple[list[int], list]:
+        """Ask for the nearest free charger from *cell*, or (all taken) for every reachable one: (indices, requests).
+
+        A request for a free charger is granted at once; of several, the
+        first granted is the charger to take (:meth:`granted`).
+        """
+        order = [i for _, i in self.by_distance(cell)]
+        free = [i for i in order if self._free(i)]
+        order = free[:1] or order
+        return order, [self.slots[i].request() for i in order]
+
+    def granted(self, order: list[int], reqs: list) -> tuple[int, object] | None:
+        """The first granted of :meth:`request`'s requests as (index, request), the others withdrawn; None: none yet."""
+        chosen = next((k for k, req in enumerate(reqs) if req.triggered), None)
+        if chosen is None:
+            return None
+        self._drop(order, reqs, chosen)
+        return order[chosen], reqs[chosen]
+
     def acquire(self, robot):
         """Process: the nearest free charger, else the first of all to come free (standing by meanwhile).
 
         Returns (index, request); :class:`Stranded` if the idle drain empties
         the battery before one comes free.
         """
-        order = [i for _, i in self.by_distance(robot.cell)]
-        free = [i for i in order if self._free(i)]
-        if free:
-            req = self.slots[free[0]].request()
-            yield req
-            return free[0], req
+        order, reqs = self.request(robot.cell)
+        if len(reqs) == 1 and reqs[0].triggered:  # a free one
+            yield reqs[0]
+            return order[0], reqs[0]
         env = self.world.env
-        reqs = [self.slots[i].request() for i in order]
         try:  # it may run flat on its way out of the way, too
             yield from robot.stand_by(first_of(env, *reqs, robot.battery.alarm(0.0)))
         except Stranded:
             self._drop(order, reqs, None)
             raise
-        if not any(req.triggered for req in reqs):
+        got = self.granted(order, reqs)
+        if got is None:
             self._drop(order, reqs, None)
             raise Stranded
-        chosen = next(k for k, req in enumerate(reqs) if req.triggered)
-        self._drop(order, reqs, chosen)
-        return order[chosen], reqs[chosen]
+        return got
 
     def _drop(self, order: list[int], reqs: list, keep: int | None) -> None:
         """Withdraw every request but *keep*: release those already granted, cancel the others."""
@@ -223,11 +247,33 @@ def wants_charge(robot) -> bool:
     w = robot.world
     battery = robot.battery
     cfg = battery.config
-    soc = battery.soc()
-    if soc <= cfg.low:
+    if battery.due():
         return True
-    return w.config.robots.charging == "opportunistic" and soc < cfg.high and \
+    return w.config.robots.charging == "opportunistic" and battery.soc() < cfg.high and \
         w.chargers.free_near(robot.cell, cfg.near_cells)
+
+
+def charge_first(robot, route: list, loaded_from: int) -> bool:
+    """Whether *robot* goes to charge before a task that drives *route* (its cells in turn, the robot's first).
+
+    The task's need: each leg's true (BFS) length at ``per_cell``, from leg
+    *loaded_from* on at ``per_cell_loaded``, then the way from its last cell
+    to the nearest charger empty and idle (``idle_per_s`` at top speed), all
+    times ``task_margin`` (for waits, detours and replans). It charges first
+    when its charge falls short and a charge to ``high`` would cover it (a
+    battery too small for the task serves it all the same).
+    """
+    w = robot.world
+    cfg = robot.battery.config
+    if cfg.task_margin == 0:
+        return False
+    distance = w.distances.distance
+    cells = [max(0, distance(a, b)) for a, b in zip(route, route[1:])]
+    need = sum(n * (cfg.loaded if k >= loaded_from else cfg.per_cell) for k, n in enumerate(cells))
+    near = w.chargers.by_distance(route[-1])
+    if near:
+        need += near[0][0] * (cfg.per_cell + cfg.idle_per_s / w.config.robots.speed)
+    return robot.battery.level() < cfg.task_margin * need <= cfg.high * cfg.capacity
 
 
 def recharge(robot):
@@ -242,15 +288,24 @@ def recharge(robot):
     cell = w.chargers.cells[i]
     try:
         yield from robot.travel(cell)
-        battery.busy()
-        log.add(env.now, "charge_start", robot.name, *cell, value=battery.soc())
-        full = battery.config.high * battery.config.capacity
-        yield env.timeout(max(0.0, full - battery.energy) / battery.config.charge_per_s)
-        battery.energy = max(full, battery.energy)
-        log.add(env.now, "charge_end", robot.name, *cell, value=battery.soc())
-        battery.idle()
+        yield env.timeout(start_charge(battery, log, robot.name, cell))
+        end_charge(battery, log, robot.name, cell)
     finally:
         w.chargers.slots[i].release(req)
+
+
+def start_charge(battery: Battery, log, agent: str, cell) -> float:
+    """*agent* is on the charger at *cell*: no idle drain, ``charge_start`` logged; the seconds it charges (to ``high``)."""
+    battery.busy()
+    log.add(battery.env.now, "charge_start", agent, *cell, value=battery.soc())
+    return battery.to_high_s()
+
+
+def end_charge(battery: Battery, log, agent: str, cell) -> None:
+    """:func:`start_charge`'s seconds later: at ``high`` (or above, if it came so), ``charge_end`` logged, idle again."""
+    battery.energy = max(battery.config.high * battery.config.capacity, battery.energy)
+    log.add(battery.env.now, "charge_end", agent, *cell, value=battery.soc())
+    battery.idle()
 
 
 def strand(robot) -> None:

@@ -169,6 +169,9 @@ class BatteryConfig(Strict):
     high: float = Field(0.8, gt=0, le=1, description="share of capacity at which a robot leaves the charger")
     near_cells: int = Field(10, ge=0, description="charging opportunistic: an idle robot below high tops up at a "
                             "free charger at most this many cells away")
+    task_margin: float = Field(1.25, ge=0, description="before a task a robot charges first (the task goes back to "
+                               "the dispatcher) unless its charge covers this many times the task's legs and the way "
+                               "on to the nearest charger (true path lengths); 0: no check, it charges only at low")
 
     @model_validator(mode="after")
     def _shares(self):

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import simpy
 
-from ..energy import CHARGE, Battery, Stranded, call_to_charge, recharge, strand, wants_charge
+from ..energy import CHARGE, Battery, Stranded, call_to_charge, charge_first, recharge, strand, wants_charge
 from ..layout import Cell
 from ..motion import START_HEADING, Motion, face
 from ..sequencing import sequence
@@ -37,7 +37,8 @@ class Robot:
             strand(self)
 
     def work(self):
-        """Process: take a task, serve it, again; with a battery, go to charge between tasks when it is due."""
+        """Process: take a task, serve it, again; with a battery, go to charge between tasks when it is due,
+        and before a task its charge does not cover (the task goes back to the dispatcher)."""
         w = self.world
         battery = self.battery
         while True:
@@ -52,9 +53,14 @@ class Robot:
             task = yield get
             if task is CHARGE:  # it idled down to low
                 continue
+            tasks = self.plan(task)
             if battery is not None:
+                if charge_first(self, self.route(task, tasks), loaded_from=1):
+                    self.hand_back(task)
+                    yield from recharge(self)
+                    continue
                 battery.busy()
-            yield from self.serve(task)
+            yield from self.serve(task, tasks)
             if battery is not None:
                 battery.idle()
 
@@ -80,11 +86,10 @@ class Robot:
         return self.world.config.robots.return_home or cell in layout.station_cells \
             or cell in layout.access_cells or cell in layout.chargers
 
-    def serve(self, trip: Trip):
-        """Process: one trip from assignment to hand-over (its picks in planned order) or to its put-away."""
+    def serve(self, trip: Trip, tasks: list[Task]):
+        """Process: one trip from assignment to hand-over (its *tasks* in order, :meth:`plan`) or to its put-away."""
         w = self.world
         log, env = w.log, w.env
-        tasks = self.plan(trip)
         x, y = self.cell
         for task in tasks:
             log.add(env.now, "task_assigned", self.name, x, y, order=task.order, slot=w.storage.slots[task.slot].id,
@@ -118,6 +123,19 @@ class Robot:
         stops = [w.storage.slots[t.slot].access for t in trip.tasks]
         order = sequence(self.cell, stops, trip.station.cells[0], w.distances.distance)
         return [trip.tasks[i] for i in order]
+
+    def route(self, trip: Trip, tasks: list[Task]) -> list[Cell]:
+        """The cells *trip* drives through in turn from here (its *tasks* in order): loaded from the second on."""
+        w = self.world
+        slots = [w.storage.slots[t.slot].access for t in tasks]
+        station = trip.station.cells[0]
+        return [self.cell, *slots, station] if trip.kind == "pick" else [self.cell, station, *slots]
+
+    def hand_back(self, trip: Trip) -> None:
+        """Give *trip* back to the dispatcher unstarted (nothing logged): no longer heading to its station."""
+        dispatcher = self.world.dispatcher
+        dispatcher.station_served(trip)  # one fewer robot heads there
+        dispatcher.submit(trip)
 
     def pick(self, task: Task):
         """Process: drive to the task's slot and take its units."""
