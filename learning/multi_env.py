@@ -8,13 +8,15 @@ and lets the agents steer the robots one tick (one robot step,
 
 With ``robots.battery`` each robot drains a battery, the simulator's own
 :class:`~warehouse_ops.energy.Battery`: ``per_cell`` for every cell it enters
-and ``idle_per_s`` for every second, moving or not (the robots serve no order
-and carry nothing: in the simulator's terms they have no task). The env does
-not charge: a battery starts full with each episode, an episode is far
-shorter than a charge cycle (docs/learning), and a robot that reaches 0 is
+and ``idle_per_s`` for every second off a charger, moving or not (the robots
+serve no order and carry nothing: in the simulator's terms they have no
+task). On a layout with chargers it charges as the simulator's robots do
+(:mod:`learning.charging`): at ``low`` its goal becomes the nearest free
+charger (all taken: it queues where it stands) and the policy drives it
+there; it charges to ``high`` and resumes its trip. A robot that reaches 0 is
 stranded as in the simulator (``battery_empty`` in the log at the instant,
 its cell held for the rest of the episode). The event log (``world.log``)
-then passes :func:`warehouse_ops.energy_check.energy_problems`.
+passes :func:`warehouse_ops.energy_check.energy_problems`.
 """
 from __future__ import annotations
 
@@ -27,7 +29,7 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from warehouse_ops.energy import Battery, Stranded
+from warehouse_ops.energy import Battery, Chargers, Stranded
 from warehouse_ops.eventlog import EventLog
 from warehouse_ops.layout import Cell, Layout
 from warehouse_ops.lifelong import lifelong_cells
@@ -38,6 +40,8 @@ from warehouse_ops.routing.turning import quarter_of, quarters
 from warehouse_ops.scenario import Scenario
 from warehouse_ops.simulation import build_layout
 from warehouse_ops.world import World
+
+from .charging import QUEUE, TO_CHARGER, EnvCharging
 
 COLLISIONS = ("obstacle", "robot", "human")
 Tasks = Literal["auto", "fixed", "random"]
@@ -93,6 +97,14 @@ class MultiRobotEnv(ParallelEnv):
       holds its cell, and no random goal is drawn on it. The world's clock
       then stands at each tick (without a battery, as before, at the last
       human event), so idle drain and the log run on tick time.
+    * Charging (a battery and layout chargers, :mod:`learning.charging`): at
+      the end of the tick its charge reaches ``low``, a robot's goal becomes
+      the nearest free charger (``info["goal"]``, the view's distances), or
+      all taken, it queues (held where it stands, event ``queue``, its
+      actions ignored, no reward) until one comes free; entering its charger
+      is event ``charge_start`` (the step cost and progress; no goal reward,
+      no trip), then it is held there (event ``charging``, no reward) until
+      ``high`` and resumes its trip's goal (its trip counted from there).
     * Every robot still driving is truncated after ``max_steps`` ticks
       (default: the simulator's step budget for the longest first trip, 3 x
       its shortest distance + 20).
@@ -102,8 +114,10 @@ class MultiRobotEnv(ParallelEnv):
     :meth:`observe`, :meth:`act` and :meth:`advance` are the pieces of
     :meth:`step`, for learners that act in turn (Algorithm 3).
     ``info``: ``cell``, ``goal``, ``distance`` (to the goal), with a battery
-    ``soc`` (its state of charge, 0..1), and after a move ``event`` (``move``,
-    ``wait``, ``turn``, ``goal`` (the end of a trip), ``battery_empty`` or a
+    ``soc`` (its state of charge, 0..1) and with chargers ``charge`` (its
+    state: ``work``, ``queue``, ``to_charger``, ``charging``), and after a
+    move ``event`` (``move``, ``wait``, ``turn``, ``goal`` (the end of a
+    trip), ``battery_empty``, ``queue``, ``charge_start``, ``charging`` or a
     collision: ``obstacle``, ``robot``, ``human``) and ``near_miss``.
     """
 
@@ -116,7 +130,7 @@ class MultiRobotEnv(ParallelEnv):
         if scenario.robots.count < 1:
             raise ValueError(f"{scenario.source}: key robots.count: the multi-robot env needs at least one robot")
         self.battery = scenario.robots.battery
-        """``robots.battery``: the env's robots drain it (the World runs without: no charging)"""
+        """``robots.battery``: the env's robots drain it and charge (the World runs without: the env meters them)"""
         self.scenario = scenario.model_copy(update={
             "policies": scenario.policies.model_copy(update={"routing": "astar", "slotting": "emptiest"}),
             "safety": scenario.safety.model_copy(update={"stop": False}),
@@ -214,6 +228,8 @@ class MultiRobotEnv(ParallelEnv):
         self._turning: dict[str, tuple[int, Cell]] = {}
         self.batteries = {a: Battery(self.battery, world.env) for a in self.agents} if self.battery else {}
         self.stranded: set[str] = set()
+        self.charging = EnvCharging(Chargers(world), world.log, self.batteries) \
+            if self.batteries and self.layout.chargers else None
         self._settle(0.0)
         self._frames: dict[str, int] = {}
         self._was_near = {a: self._is_near(a) for a in self.agents}
@@ -238,6 +254,8 @@ class MultiRobotEnv(ParallelEnv):
         info = {"cell": cell, "goal": goal, "distance": self.world.distances.distance(cell, goal), **extra}
         if self.batteries:
             info["soc"] = self.batteries[agent].soc()
+        if self.charging is not None:
+            info["charge"] = self.charging.state(agent)
         return info
 
     def observe(self, agent: str) -> np.int64:
@@ -252,6 +270,8 @@ class MultiRobotEnv(ParallelEnv):
         """*agent* moves now by *action* (in the orientation of its last observation): reward, terminated, info."""
         if not self.action_space(agent).contains(action):
             raise ValueError(f"action must be 0..{local_view.N_ACTIONS - 1}, got {action!r}")
+        if self.charging is not None and self.charging.held(agent):
+            return self._held(agent)
         traffic, r = self.world.traffic, self.rewards
         cell, goal = traffic.position[agent], self.goal[agent]
         dist = self.world.distances.to(goal)
@@ -282,11 +302,28 @@ class MultiRobotEnv(ParallelEnv):
         if self.batteries and self._runs_flat(agent, event in ("move", "goal")):
             event = "battery_empty"
             reward += r.battery_empty
+        elif event == "goal" and self.charging is not None and self.charging.state(agent) == TO_CHARGER:
+            event = self.charging.update(agent, nxt, goal)[0]  # charge_start: not a trip
         if event == "goal":
             reward += r.goal
             self._trip_done(agent)
         info = self._info(agent, event=event, near_miss=near_miss)
         return reward, event == "battery_empty" or (event == "goal" and self.tasks == "fixed"), info
+
+    def _held(self, agent: str) -> tuple[float, bool, dict]:
+        """*agent* queues for a charger or charges this tick: it stands, its action ignored, no reward."""
+        event = self.charging.state(agent)
+        stranded = event == QUEUE and self._runs_flat(agent, False)  # the idle drain goes on while it queues
+        reward = self.rewards.battery_empty if stranded else 0.0
+        return reward, stranded, self._info(agent, event="battery_empty" if stranded else event, near_miss=False)
+
+    def _charge_step(self, agent: str) -> None:
+        """At the end of a tick: *agent* on through a charge (due, granted, done); a new goal comes with it."""
+        cell = self.world.traffic.position[agent]
+        step, self.goal[agent] = self.charging.update(agent, cell, self.goal[agent])
+        if step == "resume":  # its trip counts from the charger
+            self._moves[agent] = 0
+            self._trip_length[agent] = self.world.distances.distance(cell, self.goal[agent])
 
     def _runs_flat(self, agent: str, moved: bool) -> bool:
         """Meter *agent*'s move (if it *moved*); True if its battery reaches 0 by the next tick (stranded).
@@ -312,6 +349,8 @@ class MultiRobotEnv(ParallelEnv):
         x, y = self.world.traffic.position[agent]
         self.world.log.add(self.world.env.now, "battery_empty", agent, x, y, value=self.batteries[agent].soc())
         self.stranded.add(agent)
+        if self.charging is not None:
+            self.charging.drop(agent)
 
     def _turned(self, agent: str, cell: Cell, nxt: Cell) -> Cell | None:
         """The cell *agent* tries to move into this tick (its own: a wait), or None while it turns (or speeds up).
@@ -358,6 +397,10 @@ class MultiRobotEnv(ParallelEnv):
         """End the tick: the humans walk to the next one; drop *finished* agents; truncations of the others."""
         self.tick += 1
         self._settle(self.tick * self.step_s)
+        if self.charging is not None:
+            for agent in self.agents:
+                if agent not in finished and agent not in self.stranded:
+                    self._charge_step(agent)
         for agent in self.agents:
             near = self._is_near(agent)
             if near and not self._was_near[agent] and agent not in finished:

@@ -125,7 +125,7 @@ def test_fixed_tasks_need_a_station_per_robot():
 
 
 
-# batteries (robots.battery): drained as in the simulator, never charged
+# batteries (robots.battery): drained as in the simulator, charged on layouts with chargers
 
 def battery(**extra) -> dict:
     return {"capacity": 10, "per_cell": 1, "idle_per_s": 0.5, "charge_per_s": 1, **extra}
@@ -194,6 +194,56 @@ def test_random_tasks_with_batteries_pass_the_api_test_and_their_logs_conserve_e
     assert len(stranded) >= 1 and set(stranded) == env.stranded
     assert check_log(df, env.layout.free, env.battery) == []
     assert energy_problems(df, env.battery) == []
+
+
+def greedy(env: MultiRobotEnv, agent: str) -> int:
+    """The action into the free neighbour nearest *agent*'s goal (wait if none is nearer)."""
+    here = env.world.traffic.position[agent]
+    dist = env.world.distances.to(env.goal[agent])
+    best, action = dist[here[1], here[0]], local_view.WAIT
+    for a in range(4):
+        x, y = local_view.target(here, a, env._frames[agent])
+        if env.layout.is_free((x, y)) and (x, y) not in env.world.traffic.holder and 0 <= dist[y, x] < best:
+            best, action = dist[y, x], a
+    return action
+
+
+def test_robots_drain_to_low_drive_to_the_charger_queue_when_it_is_taken_charge_to_high_and_resume():
+    sc = inline_scenario("HH.....P\nC.......\n.......P\n", humans={"count": 0}, robots={"count": 2, "battery": battery(
+        capacity=20, idle_per_s=0.1, charge_per_s=2, low=0.7, high=0.9)})
+    env = MultiRobotEnv(sc, max_steps=31, tasks="fixed")
+    _, info = env.reset(seed=0)
+    states = {a: [(0, i["charge"], i["goal"])] for a, i in info.items()}
+    while env.agents:
+        _, rew, _, _, info = env.step({a: greedy(env, a) for a in env.agents})
+        for a, i in info.items():
+            if (i["charge"], i["goal"]) != states[a][-1][1:]:
+                states[a].append((env.tick, i["charge"], i["goal"]))
+            if i["event"] in ("queue", "charging"):
+                assert rew[a] == 0.0  # held by the env: no reward
+    assert states == {
+        "robot-1": [(0, "work", (7, 2)),
+                    (7, "to_charger", (0, 1)),  # 0.675 after 6 moves: at low, the charger is its goal
+                    (12, "charging", (0, 1)),
+                    (18, "work", (7, 2)),  # at high: back on its trip
+                    (22, "queue", (7, 2)),  # low again, the charger taken
+                    (31, "to_charger", (0, 1))],  # robot-0 left it
+        "robot-0": [(0, "work", (7, 0)),
+                    (8, "queue", (7, 0)),  # low one tick later: robot-1 has the charger
+                    (18, "to_charger", (0, 1)),  # the charger came free
+                    (24, "charging", (0, 1)),
+                    (31, "work", (7, 0))],
+    }
+    df = to_frame(env.world.log.table())
+    assert timeline(df) == [(11.0, "charge_start", "robot-1", 0.345), (16.55, "charge_end", "robot-1", 0.9),
+                            (23.0, "charge_start", "robot-0", 0.235), (29.65, "charge_end", "robot-0", 0.9)]
+    assert check_log(df, env.layout.free, env.battery) == []
+    assert energy_problems(df, env.battery) == []  # every charge recomputed from the log, never below 0
+
+
+def timeline(df) -> list[tuple]:
+    rows = df[df["event"].astype(str).str.startswith("charge_") | (df["event"] == "battery_empty")]
+    return [(round(r.t, 6), r.event, r.agent, round(r.value, 6)) for r in rows.itertuples()]
 
 
 def test_without_a_battery_nothing_drains_and_the_clock_stays_as_before():

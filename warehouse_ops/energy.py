@@ -71,10 +71,15 @@ class Battery:
         """when it last became idle (draining ``idle_per_s``), None on a task or a charger"""
         self.carried = 0
         self.per_cell, self.per_cell_loaded = config.per_cell, config.loaded
+        self.plugged: float | None = None
+        """when it went on the charger it is on (None: on none)"""
 
     def level(self) -> float:
-        """Energy now."""
+        """Energy now (on a charger: what it has put in so far, too)."""
         if self.since is None:
+            if self.plugged is not None:
+                full = max(self.config.high * self.config.capacity, self.energy)
+                return min(full, self.energy + self.config.charge_per_s * (self.env.now - self.plugged))
             return self.energy
         return self.energy - self.config.idle_per_s * (self.env.now - self.since)
 
@@ -190,7 +195,7 @@ class Chargers:
         chosen = next((k for k, req in enumerate(reqs) if req.triggered), None)
         if chosen is None:
             return None
-        self._drop(order, reqs, chosen)
+        self.withdraw(order, reqs, chosen)
         return order[chosen], reqs[chosen]
 
     def acquire(self, robot):
@@ -207,15 +212,15 @@ class Chargers:
         try:  # it may run flat on its way out of the way, too
             yield from robot.stand_by(first_of(env, *reqs, robot.battery.alarm(0.0)))
         except Stranded:
-            self._drop(order, reqs, None)
+            self.withdraw(order, reqs, None)
             raise
         got = self.granted(order, reqs)
         if got is None:
-            self._drop(order, reqs, None)
+            self.withdraw(order, reqs, None)
             raise Stranded
         return got
 
-    def _drop(self, order: list[int], reqs: list, keep: int | None) -> None:
+    def withdraw(self, order: list[int], reqs: list, keep: int | None) -> None:
         """Withdraw every request but *keep*: release those already granted, cancel the others."""
         for k, req in enumerate(reqs):
             if k != keep:
@@ -298,12 +303,14 @@ def start_charge(battery: Battery, log, agent: str, cell) -> float:
     """*agent* is on the charger at *cell*: no idle drain, ``charge_start`` logged; the seconds it charges (to ``high``)."""
     battery.busy()
     log.add(battery.env.now, "charge_start", agent, *cell, value=battery.soc())
-    return battery.to_high_s()
+    seconds = battery.to_high_s()
+    battery.plugged = battery.env.now
+    return seconds
 
 
 def end_charge(battery: Battery, log, agent: str, cell) -> None:
     """:func:`start_charge`'s seconds later: at ``high`` (or above, if it came so), ``charge_end`` logged, idle again."""
-    battery.energy = max(battery.config.high * battery.config.capacity, battery.energy)
+    battery.energy, battery.plugged = max(battery.config.high * battery.config.capacity, battery.energy), None
     log.add(battery.env.now, "charge_end", agent, *cell, value=battery.soc())
     battery.idle()
 
