@@ -39,6 +39,8 @@ class Plug:
     requests: list = field(default_factory=list)
     """its requests: while it queues, one per charger (:meth:`Chargers.request`); then the granted one"""
     charger: int | None = None
+    end: object = None
+    """the world's event at which its charge ends"""
     done: bool = False
     """set when the charge has ended (by the world's clock); :meth:`EnvCharging.update` then resumes the trip"""
 
@@ -55,9 +57,21 @@ class EnvCharging:
     def state(self, agent: str) -> str:
         return self.plugs[agent].state
 
+    def ends(self, agent: str):
+        """The world's event at which *agent*'s charge ends (charging)."""
+        return self.plugs[agent].end
+
     def held(self, agent: str) -> bool:
         """Whether the env holds *agent* where it stands this tick (queueing for, or on, a charger)."""
         return self.plugs[agent].state in HELD
+
+    def new_trip(self, agent: str, goal: Cell) -> Cell:
+        """*agent* starts a trip to *goal*: the goal to drive to now (on its way to a charger, still the charger)."""
+        plug = self.plugs[agent]
+        if plug.state == WORK:
+            return goal
+        plug.trip_goal = goal
+        return self.chargers.cells[plug.charger] if plug.state == TO_CHARGER else goal
 
     def update(self, agent: str, cell: Cell, goal: Cell) -> tuple[str | None, Cell]:
         """Take *agent* (on *cell*, driving to *goal*) one step on through a charge: (the step taken, its goal now).
@@ -86,7 +100,8 @@ class EnvCharging:
             plug.state = CHARGING
             battery = self.batteries[agent]
             seconds = start_charge(battery, self.log, agent, cell)
-            battery.env.timeout(seconds).callbacks.append(lambda _event: self._end(agent, cell))
+            plug.end = battery.env.timeout(seconds)
+            plug.end.callbacks.append(lambda _event: self._end(agent, cell))
             return "charge_start", goal
         if plug.state == CHARGING and plug.done:
             self.plugs[agent] = Plug()

@@ -18,15 +18,23 @@ measures what that costs).
 
 With ``robots.battery`` the learner drains a battery, the simulator's own
 :class:`~warehouse_ops.energy.Battery`: ``per_cell`` for every cell it enters
-and ``idle_per_s`` for every second of the world's clock, moving or not (it
-serves no order and carries nothing: in the simulator's terms it has no task,
-as a lifelong robot has none). The env does not charge: each trip starts with
-a full battery, a trip is far shorter than a charge cycle (docs/learning), and
-a learner that reaches 0 is stranded as in the simulator: it holds its cell,
-the trip ends (terminated, ``Rewards.battery_empty``) and the next ``reset``
-starts a fresh world. The training world's other robots (lifelong, where the
-simulator has no batteries) run without one. Its event log is discarded, so
-there is nothing for :mod:`warehouse_ops.energy_check` to read.
+and ``idle_per_s`` for every second of the world's clock off a charger,
+moving or not (it serves no order and carries nothing: in the simulator's
+terms it has no task, as a lifelong robot has none). It starts full in a
+fresh world and keeps its charge from trip to trip. On a layout with chargers
+it charges as the simulator's robots do (:mod:`learning.charging`): when its
+charge is at ``low`` after a step (or at a trip's start), its goal becomes the
+nearest charger and the policy drives there, a leg like any other (the
+simulator's ``dqn`` robots drive their charger trips too); the step that
+brings it there runs the charge, ``charge_per_s`` up to ``high`` (the world
+goes on meanwhile; those seconds cost no step reward), and the trip's goal
+comes back, with a fresh step budget for each leg. A learner that reaches 0
+is stranded as in the simulator: it holds its cell, the trip ends
+(terminated, ``Rewards.battery_empty``) and the next ``reset`` starts a fresh
+world. The training world's other robots (lifelong, where the simulator has
+no batteries) run without one. Its event log is discarded unless
+``keep_log`` (then :mod:`warehouse_ops.energy_check` reads the learner's
+rows).
 
 An episode is one trip: the learner starts where the previous trip ended (a
 fresh world, from ``reset(seed=...)``, puts it on a random free cell) and gets
@@ -54,6 +62,8 @@ from warehouse_ops.routing.stepwise import Ask, StepwiseRouter
 from warehouse_ops.routing.turning import quarter_of, quarters
 from warehouse_ops.scenario import Scenario, scenario_from_dict
 from warehouse_ops.world import World
+
+from .charging import WORK, EnvCharging
 
 LEARNER = "robot-learner"
 WAIT = ACTIONS.index("wait")
@@ -142,16 +152,19 @@ class GoalNavEnv(gym.Env):
     * observation: :class:`~warehouse_ops.routing.egocentric.EgocentricView` of the learner;
     * actions: ``Discrete(5)``, north, south, west, east, wait (``ACTIONS``);
     * reward per tick: see :class:`Rewards`;
-    * termination: the goal is reached, or (``robots.battery``) the battery
-      runs flat; truncation: after the simulator's step budget for the trip
-      (3 x the shortest distance + 20 ticks), when a policy in ``run`` would
-      hand over to ``astar``.
+    * termination: the trip's goal is reached, or (``robots.battery``) the
+      battery runs flat; truncation: after the simulator's step budget for
+      the leg (3 x the shortest distance + 20 ticks), when a policy in
+      ``run`` would hand over to ``astar``.
 
-    ``info``: ``cell``, ``goal``, ``shortest`` (the trip's BFS length), with
-    a battery ``soc`` (its state of charge, 0..1) and, after a step,
-    ``event`` (``"move"``, ``"wait"``, ``"wall"``, ``"blocked"`` or
-    ``"battery_empty"``: it ran flat in the step, while turning, at its move
-    or standing) and ``near_human`` (within the protective distance).
+    ``info``: ``cell``, ``goal`` (the charger while it drives to charge),
+    ``shortest`` (the leg's BFS length), with a battery ``soc`` (its state
+    of charge, 0..1), with chargers ``charge`` (``work`` or ``to_charger``;
+    one learner never queues) and, after a step, ``event`` (``"move"``,
+    ``"wait"``, ``"wall"``, ``"blocked"``, ``"charge"`` (it reached its
+    charger and charged) or ``"battery_empty"``: it ran flat in the step,
+    while turning, at its move or standing) and ``near_human`` (within the
+    protective distance).
     """
 
     metadata = {"render_modes": ["ansi", "rgb_array"], "render_fps": 4}
@@ -159,7 +172,7 @@ class GoalNavEnv(gym.Env):
 
     def __init__(self, scenario: Scenario, layout: Layout, spec: ViewSpec = ViewSpec(), *, robots: int = 8,
                  humans: int = 4, rewards: Rewards = Rewards(), holdout: float = 0.2,
-                 render_mode: str | None = None, distances: DistanceMaps | None = None):
+                 render_mode: str | None = None, distances: DistanceMaps | None = None, keep_log: bool = False):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.scenario, self.layout, self.view_spec = scenario, layout, spec
@@ -178,7 +191,10 @@ class GoalNavEnv(gym.Env):
         self.moving: int | None = None
         """the heading of the last step's move (None: it stood)"""
         self.battery: Battery | None = None
-        """the learner's, this trip (``robots.battery``)"""
+        """the learner's, this world (``robots.battery``)"""
+        self.charging: EnvCharging | None = None
+        """the learner's way through a charge (``robots.battery`` on a layout with chargers)"""
+        self.keep_log = keep_log
         self.stranded = False
         self.observation_space = spaces.Box(-1.0, 1.0, shape=(spec.size,), dtype=np.float32)
         self.action_space = spaces.Discrete(len(ACTIONS))
@@ -195,7 +211,7 @@ class GoalNavEnv(gym.Env):
         seed = int(self.np_random.integers(2 ** 31))
         try:
             world = World(training_scenario(self.scenario, self.robots, self.humans, seed), self.layout,
-                          DiscardLog(), None)
+                          EventLog() if self.keep_log else DiscardLog(), None)
             world.start()
         except ValueError as err:
             raise InputError(f"{self.layout.source}: training world: {err}") from None
@@ -207,6 +223,11 @@ class GoalNavEnv(gym.Env):
         world.traffic.place(LEARNER, start)
         self.world = world
         self.heading, self.moving = quarter_of(START_HEADING), None
+        battery = self.scenario.robots.battery
+        if battery is not None:
+            self.battery = Battery(battery, world.env)
+            if self.layout.chargers:
+                self.charging = EnvCharging(world.chargers, world.log, {LEARNER: self.battery})
 
     def draw_goal(self, start: Cell) -> Cell:
         """A random goal in the main region, not *start*, the pair not held out."""
@@ -223,6 +244,8 @@ class GoalNavEnv(gym.Env):
         info = {"cell": self.cell, "goal": self.goal, "shortest": self.shortest}
         if self.battery is not None:
             info["soc"] = self.battery.soc()
+        if self.charging is not None:
+            info["charge"] = self.charging.state(LEARNER)
         return info
 
     def _flat(self) -> bool:
@@ -230,7 +253,7 @@ class GoalNavEnv(gym.Env):
         return self.battery is not None and self.battery.level() <= 0
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        """Start a trip from the learner's cell (a full battery); with *seed*, or after running flat, in a fresh world.
+        """Start a trip from the learner's cell; with *seed*, or after running flat, in a fresh world (a full battery).
 
         ``options["goal"]`` sets the goal; ``options["start"]`` the learner's
         cell, in a fresh world only (with *seed*, or at the first reset).
@@ -243,19 +266,39 @@ class GoalNavEnv(gym.Env):
         if fresh:
             self._new_world(tuple(options["start"]) if "start" in options else None)
             self.stranded = False
-        battery = self.scenario.robots.battery
-        if battery is not None:
-            self.battery = Battery(battery, self.world.env)
         goal = options.get("goal")
         if goal is not None:
             goal = tuple(goal)
             if goal not in self.cells or goal == self.cell:
                 raise ValueError(f"goal {goal} must be a free cell of the main region other than {self.cell}")
-        self.goal = goal or self.draw_goal(self.cell)
-        self.shortest = self.distances.distance(self.cell, self.goal)
-        self.budget = StepwiseRouter.budget_factor * self.shortest + StepwiseRouter.budget_slack
         self.steps = 0
+        goal = goal or self.draw_goal(self.cell)
+        self._leg(goal if self.charging is None else self.charging.new_trip(LEARNER, goal))
+        if self.charging is not None:
+            self._charge_step("wait")  # at low already: the charger first
         return self.observation(), self._info()
+
+    def _leg(self, goal: Cell) -> None:
+        """Drive to *goal* from here: its shortest length, and a step budget for it from this step on."""
+        self.goal = goal
+        self.shortest = self.distances.distance(self.cell, goal)
+        self.budget = self.steps + StepwiseRouter.budget_factor * self.shortest + StepwiseRouter.budget_slack
+
+    def _charge_step(self, event: str) -> str:
+        """The learner on through a charge (due: the charger is its goal; on it: the charge runs now); the event."""
+        step, goal = self.charging.update(LEARNER, self.cell, self.goal)
+        if step == "charge_start":
+            env = self.world.env
+            start = env.now
+            env.run(until=self.charging.ends(LEARNER))
+            end = start + math.ceil((env.now - start) / self.step_s - 1e-9) * self.step_s
+            if end > env.now:
+                env.run(until=end)  # on to the next tick
+            step, goal = self.charging.update(LEARNER, self.cell, goal)
+            event = "charge"
+        if goal != self.goal:
+            self._leg(goal)
+        return event
 
     def step(self, action):
         """One tick: the learner's move (refused into a taken cell), then the world runs to the next tick."""
@@ -282,9 +325,14 @@ class GoalNavEnv(gym.Env):
         reward = rw.progress * (before - int(dmap[y, x])) - rw.step * ticks - rw.wall * (event == "wall") \
             - rw.blocked * (event == "blocked") - rw.human * near - rw.battery_empty * (event == "battery_empty")
         self.stranded = event == "battery_empty"
-        reached = (x, y) == self.goal and not self.stranded
+        if self.stranded:
+            w.log.add(w.env.now, "battery_empty", LEARNER, x, y, value=self.battery.soc())
+        working = self.charging is None or self.charging.state(LEARNER) == WORK
+        reached = (x, y) == self.goal and not self.stranded and working
         terminated = reached or self.stranded
         reward += rw.goal * reached
+        if self.charging is not None and not terminated:
+            event = self._charge_step(event)
         truncated = not terminated and self.steps >= self.budget
         info = self._info() | {"event": event, "near_human": near}
         return self.observation(), float(reward), terminated, truncated, info

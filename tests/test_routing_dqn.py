@@ -22,7 +22,9 @@ from learning.goal_env import (
     sample_pairs,
 )
 from warehouse_ops.distances import DistanceMaps
+from warehouse_ops.energy_check import energy_problems
 from warehouse_ops.errors import InputError
+from warehouse_ops.eventlog import to_frame
 from warehouse_ops.invariants import check_log
 from warehouse_ops.layout import parse_layout_text
 from warehouse_ops.routing.egocentric import ACTIONS, EgocentricView, ViewSpec
@@ -164,7 +166,7 @@ def test_a_turn_costs_the_learner_its_ticks_as_in_the_simulator(tiny):
 
 
 def with_battery(scenario, **robots):
-    """*scenario* with a battery (no chargers: the training env drains it only) and *robots* settings."""
+    """*scenario* with a battery and *robots* settings (on a layout without chargers the env drains it only)."""
     battery = {"capacity": 100, "per_cell": 2, "idle_per_s": 0.5, "charge_per_s": 1, **robots.pop("battery", {})}
     return scenario.model_copy(update={"robots": scenario.robots.model_copy(
         update={"battery": BatteryConfig(**battery), **robots})})
@@ -192,8 +194,44 @@ def test_the_learners_charge_is_the_simulators_formula_turns_and_waits_drain_by_
         assert info["soc"] == pytest.approx(formula, abs=1e-12)
     assert log == [("wait", 1.0, 0.995), ("move", 2.0, 0.97), ("move", 6.0, 0.93), ("move", 9.0, 0.895),
                    ("move", 13.0, 0.855)]
-    env.reset()  # the next trip starts full, in the same world
-    assert env._info()["soc"] == 1.0 and env.world.env.now == 13.0
+    env.reset()  # the next trip keeps the charge, in the same world
+    assert env._info()["soc"] == pytest.approx(0.855) and env.world.env.now == 13.0
+
+
+def test_the_learner_drains_to_low_drives_to_the_charger_charges_to_high_and_resumes_its_trip(tiny):
+    _, scenario, _ = tiny
+    text = scenario.layout.text.replace("#........#\n#..RR", "#.......C#\n#..RR")  # a charger at (8, 3)
+    layout = parse_layout_text(text)
+    battery = {"capacity": 20, "per_cell": 1, "idle_per_s": 0.1, "charge_per_s": 2, "low": 0.6, "high": 0.9}
+    env = GoalNavEnv(with_battery(scenario, battery=battery), layout, robots=0, humans=0, keep_log=True)
+    env.reset(seed=1, options={"start": (1, 3), "goal": (8, 5)})
+    log = []
+    for a in (S, S, E, E, E, E, E, E, E, N, N, S, S):
+        _, reward, terminated, _, info = env.step(a)
+        log.append((info["event"], info["cell"], info["goal"], info["charge"], round(info["soc"], 3), reward,
+                    env.world.env.now))
+    assert log == [
+        ("move", (1, 4), (8, 5), "work", 0.945, 0.0, 1.0),  # capacity - per_cell x cells - idle x seconds
+        ("move", (1, 5), (8, 5), "work", 0.89, 0.0, 2.0),
+        ("move", (2, 5), (8, 5), "work", 0.835, 0.0, 3.0),
+        ("move", (3, 5), (8, 5), "work", 0.78, 0.0, 4.0),
+        ("move", (4, 5), (8, 5), "work", 0.725, 0.0, 5.0),
+        ("move", (5, 5), (8, 5), "work", 0.67, 0.0, 6.0),
+        ("move", (6, 5), (8, 5), "work", 0.615, 0.0, 7.0),
+        ("move", (7, 5), (8, 3), "to_charger", 0.56, 0.0, 8.0),  # at low: the charger is the goal now
+        ("move", (8, 5), (8, 3), "to_charger", 0.505, 0.0, 9.0),  # over the trip's goal: not the end of it
+        ("move", (8, 4), (8, 3), "to_charger", 0.45, 0.0, 10.0),
+        # on the charger: (0.9 - 0.395) x 20 / 2 = 5.05 s of charging, idle up to the next tick; no step cost for it
+        ("charge", (8, 3), (8, 5), "work", 0.895, 0.0, 17.0),
+        ("move", (8, 4), (8, 5), "work", 0.84, 0.0, 18.0),
+        ("move", (8, 5), (8, 5), "work", 0.785, 0.0, 19.0),  # the trip's goal: the end
+    ]
+    assert terminated and env.budget == 11 + 3 * 2 + 20  # a fresh budget for the leg from the charger
+    df = to_frame(env.world.log.table())
+    rows = df[df["event"].astype(str).str.startswith("charge_")]
+    assert list(zip(rows["t"], rows["event"], rows["value"].round(6))) == [(11.0, "charge_start", 0.395),
+                                                                          (16.05, "charge_end", 0.9)]
+    assert energy_problems(df[df["agent"] == LEARNER], env.battery.config) == []
 
 
 @pytest.mark.parametrize("battery, actions, cell", [
