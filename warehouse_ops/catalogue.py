@@ -21,6 +21,7 @@ ROUTING = Registry("routing", [
     Entry("astar-reserve", "warehouse_ops.routing.reserve:ReservationRouter", demo=True),
     Entry("dqn", "warehouse_ops.routing.learned:DqnRouter", demo=True),
     Entry("qtables", "warehouse_ops.routing.qtables:QTablesRouter"),
+    Entry("pibt", "warehouse_ops.routing.pibt:PibtRouter"),
 ], base="warehouse_ops.routing.base:Router", group="warehouse_ops.routing")
 
 SLOTTING = Registry("slotting", [

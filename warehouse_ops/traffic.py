@@ -112,9 +112,7 @@ class Traffic:
             x, y = self.position[agent]
             holder = self.holder[cell]
             self.log.add(self.env.now, "wait", agent, x, y, other=holder)
-            nudge = self._parked.get(holder)
-            if nudge is not None and not nudge.triggered:
-                nudge.succeed()
+            self.nudge(holder)
             granted = self.env.event()
             ticket = (agent, granted)
             self._queue[cell].append(ticket)
@@ -164,6 +162,16 @@ class Traffic:
         """*agent* stands idle; the event fires when someone waits for its cell."""
         nudge = self._parked[agent] = self.env.event()
         return nudge
+
+    def nudge(self, agent: str) -> None:
+        """Someone wants *agent*'s cell: if it stands parked, its park event fires (it makes way)."""
+        nudge = self._parked.get(agent)
+        if nudge is not None and not nudge.triggered:
+            nudge.succeed()
+
+    def guarded(self):
+        """The cells within the protective distance of a human (a robot in a safety stop does not enter them)."""
+        return self._field.keys()
 
     def unpark(self, agent: str) -> None:
         """*agent* is busy again."""

@@ -25,7 +25,7 @@ from .storage import Storage
 from .tasks import Task
 from .traffic import Traffic
 
-STREAMS = ORDER_STREAMS + ("initial_stock", "robots", "humans", "slotting", "service", "placement")
+STREAMS = ORDER_STREAMS + ("initial_stock", "robots", "humans", "slotting", "service", "placement", "routing")
 MAX_WAYPOINTS = 256
 
 

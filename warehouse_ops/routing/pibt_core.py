@@ -1,0 +1,271 @@
+"""The PIBT kernel: one tick of priority inheritance with backtracking for a whole fleet, on arrays.
+
+Cells are grid indices (``y * width + x``); directions 0..3 are north,
+east, south, west (as :mod:`.turning`), 4 is the robot's own cell. For each
+robot the caller gives the goal distance of its four neighbours and its own
+cell (``cand``, -1 where it may not go), its heading, the direction of its
+last tick's move (``lastdir``, -1 at rest) and whether it is ``fixed`` this
+tick (mid-turn or starting up: it holds its cell and cannot be pushed). The
+cells of everything else that stands on the floor (humans, robots not
+travelling) come as ``blocked``.
+
+:func:`plan_tick` runs PIBT in priority order (Okumura et al. 2022): a
+robot takes its best free candidate; if another robot stands there, that one
+must move first (it inherits the priority) and may not take the pusher's
+cell; a robot with no way out stays, and its pusher tries its next
+candidate. Candidates are ranked by the ticks to the goal through them: a
+move costs one tick, its quarter turns ``turn_ticks`` each, then the
+neighbour's distance; staying costs a tick more than the best move, so a
+robot stays rather than step away unless its goal lies straight ahead.
+
+Then the motion model: a robot whose chosen cell is not straight ahead
+turns a quarter towards it and stays (with ``turn_ticks``); one at rest
+starts up first and stays (with ``restart``); a cycle of robots each
+entering the next one's cell stays (the cell layer takes a cell before it
+lets go of one); anyone who planned to enter a staying robot's cell stays
+too. What is left moves, written to ``moves`` in an order in which each
+robot's cell is empty when it moves (the front of a line first).
+
+The search is the hot loop of every tick, so numba compiles it (cached on
+disk beside the module; :mod:`.pibt` imports this module when a ``pibt``
+router is made, so runs of other routers do not load numba for it).
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .turning import _TURNS_LEFT
+
+WAIT, MOVE, TURN_CW, TURN_CCW, START = 0, 1, 2, 3, 4
+"""A robot's action on a tick."""
+
+
+class Scratch:
+    """The kernel's work arrays for *cells* grid cells and *robots* robots, made once per run."""
+
+    def __init__(self, cells: int, robots: int):
+        self.occ = np.full(cells, -1, np.int64)
+        self.reserve = np.full(cells, -1, np.int64)
+        self.nxt = np.full(robots, -1, np.int64)
+        self.action = np.zeros(robots, np.int64)
+        self.wanted = np.full(robots, -1, np.int64)
+        self.moves = np.zeros(robots, np.int64)
+        self.sorted = np.zeros((robots, 5), np.int64)
+        self.at = np.zeros(robots, np.int64)
+        self.parent = np.zeros(robots, np.int64)
+        self.stack = np.zeros(robots + 1, np.int64)
+        self.mark = np.zeros(robots, np.int64)
+
+
+def plan_tick(order, pos, goal, heading, lastdir, cand, rot, fixed, blocked, width, turn_ticks, restart,
+              s: Scratch) -> int:
+    """Decide one tick for the robots in *order* (highest priority first); the number of moves in ``s.moves``."""
+    return _plan(order, pos, goal, heading, lastdir, cand, rot, fixed, blocked, width, turn_ticks, restart,
+                 _TURNS_LEFT, s.occ, s.reserve, s.nxt, s.action, s.wanted, s.moves, s.sorted, s.at, s.parent,
+                 s.stack, s.mark)
+
+
+@njit(cache=True)
+def _plan(order, pos, goal, heading, lastdir, cand, rot, fixed, blocked, width, turn_ticks, restart, turns,
+          occ, reserve, nxt, action, wanted, moves, sorted_, at, parent, stack, mark):  # pragma: no cover
+    """The compiled tick (see the module): PIBT, then turns, start-ups, cycles and the stays they cause."""
+    for b in blocked:
+        occ[b] = -2
+    for k in order:
+        occ[pos[k]] = k
+        nxt[k] = -1
+        action[k] = WAIT
+        wanted[k] = -1
+        mark[k] = 0
+    for k in order:
+        if fixed[k]:
+            nxt[k] = pos[k]
+            reserve[pos[k]] = k
+    for k in order:
+        if nxt[k] == -1:
+            _search(k, pos, goal, heading, cand, rot, width, turn_ticks, turns, occ, reserve, nxt, wanted,
+                    sorted_, at, parent, stack)
+    # the motion model: turns and start-ups stay; so does anyone planning to enter a staying robot's cell
+    top = 0
+    for k in order:
+        c = nxt[k]
+        if c == pos[k]:
+            continue
+        d = _direction(pos[k], c, width)
+        if turn_ticks > 0 and d != heading[k]:
+            action[k] = TURN_CCW if (d - heading[k]) % 4 == 3 else TURN_CW
+        elif restart and lastdir[k] != d:
+            action[k] = START
+            lastdir[k] = d  # in motion that way once started
+        else:
+            action[k] = MOVE
+            continue
+        reserve[c] = -1
+        nxt[k] = pos[k]
+        stack[top] = k
+        top += 1
+    _stay(top, pos, nxt, action, reserve, stack)
+    # a cycle of moves (each robot into the next one's cell) stays
+    walk = 0
+    for k in order:
+        walk += 1
+        if mark[k] or nxt[k] == pos[k]:
+            continue
+        j = k
+        while True:
+            mark[j] = walk
+            o = occ[nxt[j]]
+            if o < 0 or nxt[o] == pos[o] or (mark[o] and mark[o] != walk):
+                break
+            if mark[o] == walk:
+                top, m = 0, o
+                while True:
+                    after = occ[nxt[m]]
+                    nxt[m] = pos[m]
+                    action[m] = WAIT
+                    stack[top] = m
+                    top += 1
+                    m = after
+                    if m == o:
+                        break
+                _stay(top, pos, nxt, action, reserve, stack)
+                break
+            j = o
+    # commit order: each line of moves from its front (a robot moving into a free cell) back
+    n = 0
+    for k in order:
+        c = nxt[k]
+        if c == pos[k] or occ[c] != -1:
+            continue
+        j = k
+        while True:
+            moves[n] = j
+            n += 1
+            f = reserve[pos[j]]
+            if f < 0 or f == j or nxt[f] != pos[j]:
+                break
+            j = f
+    for k in order:
+        if not fixed[k] and action[k] != START:
+            lastdir[k] = _direction(pos[k], nxt[k], width) if action[k] == MOVE else -1
+        occ[pos[k]] = -1
+        reserve[pos[k]] = -1
+        reserve[nxt[k]] = -1
+    for b in blocked:
+        occ[b] = -1
+    return n
+
+
+@njit(cache=True)
+def _search(root, pos, goal, heading, cand, rot, width, turn_ticks, turns, occ, reserve, nxt, wanted,
+            sorted_, at, parent, stack):  # pragma: no cover
+    """PIBT from *root* (undecided): take the best free candidate, pushing its robot first (an explicit stack)."""
+    _open(root, -1, pos, goal, heading, cand, rot, width, turn_ticks, turns, sorted_, at, parent)
+    stack[0] = root
+    top = 1
+    while top > 0:
+        k = stack[top - 1]
+        p = pos[k]
+        pushed = False
+        while at[k] < 5:
+            c = sorted_[k, at[k]]
+            at[k] += 1
+            if c < 0:
+                at[k] = 5
+                break
+            if occ[c] == -2:
+                if at[k] == 1:
+                    wanted[k] = c
+                continue
+            if reserve[c] != -1:
+                continue
+            par = parent[k]
+            if par >= 0 and c == pos[par]:
+                continue
+            o = occ[c]
+            if o >= 0 and o != k and nxt[o] == p:
+                continue  # a swap
+            nxt[k] = c
+            reserve[c] = k
+            if o >= 0 and o != k and nxt[o] == -1:
+                _open(o, k, pos, goal, heading, cand, rot, width, turn_ticks, turns, sorted_, at, parent)
+                stack[top] = o
+                top += 1
+                pushed = True
+                break
+            return  # a free cell: the whole chain of pushes holds
+        if pushed:
+            continue
+        nxt[k] = p  # no way: stay, and the pusher tries its next candidate
+        reserve[p] = k
+        top -= 1
+        if top > 0:
+            nxt[stack[top - 1]] = -1
+
+
+@njit(cache=True)
+def _open(k, par, pos, goal, heading, cand, rot, width, turn_ticks, turns, sorted_, at, parent):  # pragma: no cover
+    """Rank robot *k*'s candidate cells into ``sorted_[k]`` (-1 after the last), pushed by *par* (-1: none)."""
+    p, h, g = pos[k], heading[k], goal[k]
+    gx, gy = g % width, g // width
+    keys = np.empty(5, np.int64)
+    cells = np.empty(5, np.int64)
+    n = 0
+    for d in range(5):
+        dist = cand[k, d]
+        if dist < 0:
+            continue
+        if d == 4:
+            c, q, r = p, 0, 15
+            after = h
+        else:
+            c = p - width if d == 0 else p + 1 if d == 1 else p + width if d == 2 else p - 1
+            q = (d - h) % 4
+            q = 1 if q == 3 else q
+            r = q * 4 + (d - rot[k]) % 4
+            after = d
+        sx, sy = gx - c % width, gy - c // width
+        left = turns[after, (sx > 0) - (sx < 0) + 1, (sy > 0) - (sy < 0) + 1]
+        key = ((1 + dist + turn_ticks * (q + left)) * 16 + r)
+        i = n
+        while i > 0 and keys[i - 1] > key:
+            keys[i] = keys[i - 1]
+            cells[i] = cells[i - 1]
+            i -= 1
+        keys[i] = key
+        cells[i] = c
+        n += 1
+    for i in range(5):
+        sorted_[k, i] = cells[i] if i < n else -1
+    at[k] = 0
+    parent[k] = par
+
+
+@njit(cache=True)
+def _stay(top, pos, nxt, action, reserve, stack):  # pragma: no cover
+    """The robots on *stack* stay: whoever planned to enter one of their cells stays too, and so on."""
+    while top > 0:
+        top -= 1
+        s = stack[top]
+        c = pos[s]
+        b = reserve[c]
+        reserve[c] = s
+        if b >= 0 and b != s and nxt[b] == c:
+            nxt[b] = pos[b]
+            if action[b] == MOVE:
+                action[b] = WAIT
+            stack[top] = b
+            top += 1
+
+
+@njit(cache=True)
+def _direction(p, c, width):  # pragma: no cover
+    """The direction 0..3 (north, east, south, west) of the step from cell *p* to the adjacent *c*."""
+    if c == p - width:
+        return 0
+    if c == p + 1:
+        return 1
+    if c == p + width:
+        return 2
+    return 3

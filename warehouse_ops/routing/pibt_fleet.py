@@ -1,0 +1,204 @@
+"""The ``pibt`` fleet: the travelling robots as arrays, and the one process that moves them all once a tick.
+
+Each tick costs one kernel event for the whole fleet (two when robots
+arrived on the last one: their processes take their next goal in between),
+one call of the compiled :func:`.pibt_core.plan_tick`, and Python work only
+for what changes: the goal distances of a robot that moved or got a new goal,
+the cell layer's move of each robot that moves (:meth:`Traffic.step`, which
+holds the cells and logs the move), a row per turn.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..distances import cell_table
+from ..energy import Stranded
+from .pibt_core import START, TURN_CCW, TURN_CW, WAIT, Scratch, plan_tick
+
+
+class Fleet:
+    """The state of every robot of a ``pibt`` run (by slot), and the process that decides each tick."""
+
+    def __init__(self, router, world):
+        self.router = router
+        self.env, self.clock, self.traffic, self.log = world.env, world.clock, world.traffic, world.log
+        self.distances = world.distances
+        self.safety_stop = world.config.safety.stop
+        layout = world.layout
+        self.width, self.height = layout.width, layout.height
+        self.table = cell_table(self.width, self.height)
+        robots = router.robots
+        n = len(robots)
+        self.robots = robots
+        self.names = [r.name for r in robots]
+        self.pos = np.zeros(n, np.int64)
+        self.goal = np.zeros(n, np.int64)
+        self.heading = np.zeros(n, np.int64)
+        self.lastdir = np.full(n, -1, np.int64)
+        self.cand = np.full((n, 5), -1, np.int64)
+        self.busy = np.zeros(n, np.int64)
+        """the tick from which a robot mid-turn or starting up may decide again"""
+        self.stuck = np.zeros(n, np.int64)
+        self.tie = router.rng.random(n)
+        self.prio = self.tie.copy()
+        self.rot = router.rng.integers(4, size=n).astype(np.int64)
+        self.maps: list = [None] * n
+        self.stale: set[int] = set()
+        self.guarded: set[int] = set()
+        """travelling robots whose trip ends early when its *until* fires"""
+        self.travelling: set[str] = set()
+        self.stopped: set[str] = set()
+        self.arrivals: list = []
+        self.scratch = Scratch(self.width * self.height, n)
+
+    def start(self, k: int, robot, goal, arrived, until):
+        """Robot *k* travels to *goal* from now on; returns its trip."""
+        x, y = goal
+        trip = (y * self.width + x, arrived, until)
+        self.router.trips[k] = trip
+        self.travelling.add(robot.name)
+        if until is not None:
+            self.guarded.add(k)
+        cx, cy = robot.cell
+        self.pos[k], self.goal[k] = cy * self.width + cx, trip[0]
+        self.heading[k] = robot.heading // 90 % 4
+        self.lastdir[k] = -1
+        self.prio[k], self.stuck[k] = self.tie[k], 0
+        self.maps[k] = self.distances.to(goal).ravel()
+        self.stale.add(k)
+        return trip
+
+    def stop(self, k: int) -> None:
+        """Robot *k* travels no more."""
+        del self.router.trips[k]
+        self.travelling.discard(self.names[k])
+        self.guarded.discard(k)
+        self.maps[k] = None
+
+    def run(self):
+        """Process: decide every tick; robots that arrived learn it at the start of the next one."""
+        env, step_s = self.env, self.clock.step_s
+        tick, delay = self.clock.next_tick()
+        if delay > 0:
+            yield env.timeout(delay)
+        while True:
+            self.tick(tick)
+            tick += 1
+            yield env.timeout(max(0.0, tick * step_s - env.now))
+            if self.arrivals:
+                arrivals, self.arrivals = self.arrivals, []
+                for event in arrivals:
+                    event.succeed()
+                yield env.timeout(0)  # their processes hand over their next goals before this tick's decision
+
+    def tick(self, tick: int) -> None:
+        """One decision for every travelling robot, then the moves, turns and start-ups it makes."""
+        trips = self.router.trips
+        for k in [k for k in self.guarded if trips[k][2].triggered]:
+            self.stop(k)
+        if not trips:
+            return
+        idx = np.fromiter(trips, np.int64, len(trips))
+        self.prio[idx] += 1
+        order = idx[np.argsort(-self.prio[idx], kind="stable")]
+        self._gather(trips)
+        router, s = self.router, self.scratch
+        fixed = self.busy > tick
+        n = plan_tick(order, self.pos, self.goal, self.heading, self.lastdir, self.cand, self.rot, fixed,
+                      self._blocked(), self.width, router.turn_ticks, router.restart_ticks > 0, s)
+        failed = self._commit(s.moves[:n].tolist(), s.nxt)
+        action = s.action[order]
+        turning = order[(action == TURN_CW) | (action == TURN_CCW)]
+        if len(turning):
+            self._turn(turning, tick)
+        self.busy[order[action == START]] = tick + router.restart_ticks
+        waits = order[(action == WAIT) & ~fixed[order]]
+        if failed:
+            waits = np.concatenate([waits, np.array(failed, np.int64)])
+        self.stuck[order[action != WAIT]] = 0
+        self.stuck[waits] += 1
+        over = waits[self.stuck[waits] >= router.settings.stuck_ticks]
+        self.prio[over], self.stuck[over] = self.tie[over], 0
+        self._wanted(order[s.wanted[order] >= 0])
+
+    def _gather(self, trips) -> None:
+        """The goal distances of the candidate cells of each robot that moved or got a new goal."""
+        w, h, cand, pos, maps = self.width, self.height, self.cand, self.pos, self.maps
+        for k in self.stale:
+            if k not in trips:
+                continue
+            p, dm = int(pos[k]), maps[k]
+            x, y = p % w, p // w
+            cand[k] = (dm[p - w] if y else -1, dm[p + 1] if x < w - 1 else -1,
+                       dm[p + w] if y < h - 1 else -1, dm[p - 1] if x else -1, dm[p])
+        self.stale.clear()
+
+    def _blocked(self) -> np.ndarray:
+        """Cells no travelling robot may enter: held by other agents, or (with safety stops) near a human."""
+        w, travelling = self.width, self.travelling
+        cells = [y * w + x for (x, y), a in self.traffic.holder.items() if a not in travelling]
+        if self.safety_stop:
+            cells += [y * w + x for x, y in self.traffic.guarded() if 0 <= x < w and 0 <= y < self.height]
+        return np.array(cells, np.int64)
+
+    def _commit(self, movers: list[int], nxt: np.ndarray) -> list[int]:
+        """Move each robot of *movers* (in order) through the cell layer; the ones that could not move."""
+        step, table, names, robots = self.traffic.step, self.table, self.names, self.robots
+        pos, goal, lastdir, trips, stale = self.pos, self.goal, self.lastdir, self.router.trips, self.stale
+        free_turns = self.router.turn_ticks == 0
+        failed = []
+        for k in movers:
+            c = int(nxt[k])
+            try:
+                moved = step(names[k], table[c])
+            except Stranded:  # the battery ran flat on entering the cell: the robot's process ends its run
+                pos[k] = c
+                arrived = trips[k][1]
+                self.stop(k)
+                arrived.fail(Stranded())
+                continue
+            if not moved:  # an agent was granted the cell this instant
+                lastdir[k] = -1
+                failed.append(k)
+                continue
+            pos[k] = c
+            stale.add(k)
+            robot = robots[k]
+            if free_turns:
+                self.heading[k] = lastdir[k]
+                robot.heading = int(lastdir[k]) * 90
+            if robot.release_on_leave is not None:
+                robot.left_cell()
+            if c == goal[k]:
+                self.arrivals.append(trips[k][1])
+                self.stop(k)
+        return failed
+
+    def _turn(self, turning: np.ndarray, tick: int) -> None:
+        """Each robot of *turning* starts a quarter turn now, logged as the simulator logs turns."""
+        now, log, action, table = self.env.now, self.log, self.scratch.action, self.table
+        for k in turning.tolist():
+            h = (self.heading[k] + (1 if action[k] == TURN_CW else -1)) % 4
+            self.heading[k] = h
+            self.robots[k].heading = int(h) * 90
+            x, y = table[self.pos[k]]
+            log.add(now, "turn", self.names[k], x, y, value=float(h * 90))
+        self.busy[turning] = tick + self.router.turn_ticks
+
+    def _wanted(self, blocked_first: np.ndarray) -> None:
+        """Robots whose best cell is held by an agent not travelling, or near a human: nudge or log a safety stop."""
+        traffic, table, wanted = self.traffic, self.table, self.scratch.wanted
+        stopped = set()
+        for k in blocked_first.tolist():
+            cell = table[wanted[k]]
+            holder = traffic.holder.get(cell)
+            if holder is not None:
+                traffic.nudge(holder)
+                continue
+            name = self.names[k]
+            stopped.add(name)
+            if name not in self.stopped:
+                x, y = table[self.pos[k]]
+                self.log.add(self.env.now, "safety_stop", name, x, y, other=traffic.nearest_human(cell))
+        self.stopped = stopped
+
