@@ -7,8 +7,9 @@ robot gets one action from :func:`.pibt_core.plan_tick`:
 
 * priorities: a robot's rises by one each tick it travels; it drops back to
   its seeded tie-breaker (the run's ``routing`` stream, in [0, 1)) when it
-  reaches its goal, or when it has stood still for ``stuck_ticks`` (so a robot
-  that keeps pushing another into a dead end lets it out: no livelock);
+  reaches its goal; a robot that has stood still for ``stuck_ticks`` gets its
+  priority negated, so robots stuck together swap their order (a robot that
+  keeps pushing another into a dead end lets it out: no livelock);
 * guidance: the goal's cached BFS distance (:class:`~warehouse_ops.distances.DistanceMaps`)
   of the four neighbours and the robot's cell, read again only when it moved
   or got a new goal, plus the quarter turns (the lower bound of :mod:`.turning`)
@@ -41,7 +42,7 @@ class PibtSettings(Strict):
     """Settings of the ``pibt`` router (``policies.pibt``)."""
     stuck_ticks: int = Field(
         8, ge=1, le=100_000, description="ticks a travelling robot stands still (no move, no turn) before its priority "
-                             "drops back to its tie-breaker: lets a robot it keeps pushing into a dead end out")
+                             "is negated: robots stuck together swap their order (a dead end lets its robot out)")
 
 
 class PibtRouter(Router):

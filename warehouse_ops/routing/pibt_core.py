@@ -15,8 +15,10 @@ must move first (it inherits the priority) and may not take the pusher's
 cell; a robot with no way out stays, and its pusher tries its next
 candidate. Candidates are ranked by the ticks to the goal through them: a
 move costs one tick, its quarter turns ``turn_ticks`` each, then the
-neighbour's distance; staying costs a tick more than the best move, so a
-robot stays rather than step away unless its goal lies straight ahead.
+neighbour's distance, and a lower bound on the turns left from there;
+staying costs a tick more than the best move, so a robot stays rather than
+step away unless its goal lies straight ahead. A robot to ``shake`` stays
+only when it has nowhere to go (it steps round an obstacle in its way).
 
 Then the motion model: a robot whose chosen cell is not straight ahead
 turns a quarter towards it and stays (with ``turn_ticks``); one at rest
@@ -58,16 +60,16 @@ class Scratch:
         self.mark = np.zeros(robots, np.int64)
 
 
-def plan_tick(order, pos, goal, heading, lastdir, cand, rot, fixed, blocked, width, turn_ticks, restart,
+def plan_tick(order, pos, goal, heading, lastdir, cand, rot, fixed, shake, blocked, width, turn_ticks, restart,
               s: Scratch) -> int:
     """Decide one tick for the robots in *order* (highest priority first); the number of moves in ``s.moves``."""
-    return _plan(order, pos, goal, heading, lastdir, cand, rot, fixed, blocked, width, turn_ticks, restart,
+    return _plan(order, pos, goal, heading, lastdir, cand, rot, fixed, shake, blocked, width, turn_ticks, restart,
                  _TURNS_LEFT, s.occ, s.reserve, s.nxt, s.action, s.wanted, s.moves, s.sorted, s.at, s.parent,
                  s.stack, s.mark)
 
 
 @njit(cache=True)
-def _plan(order, pos, goal, heading, lastdir, cand, rot, fixed, blocked, width, turn_ticks, restart, turns,
+def _plan(order, pos, goal, heading, lastdir, cand, rot, fixed, shake, blocked, width, turn_ticks, restart, turns,
           occ, reserve, nxt, action, wanted, moves, sorted_, at, parent, stack, mark):  # pragma: no cover
     """The compiled tick (see the module): PIBT, then turns, start-ups, cycles and the stays they cause."""
     for b in blocked:
@@ -84,7 +86,7 @@ def _plan(order, pos, goal, heading, lastdir, cand, rot, fixed, blocked, width, 
             reserve[pos[k]] = k
     for k in order:
         if nxt[k] == -1:
-            _search(k, pos, goal, heading, cand, rot, width, turn_ticks, turns, occ, reserve, nxt, wanted,
+            _search(k, pos, goal, heading, cand, rot, shake, width, turn_ticks, turns, occ, reserve, nxt, wanted,
                     sorted_, at, parent, stack)
     # the motion model: turns and start-ups stay; so does anyone planning to enter a staying robot's cell
     top = 0
@@ -158,10 +160,10 @@ def _plan(order, pos, goal, heading, lastdir, cand, rot, fixed, blocked, width, 
 
 
 @njit(cache=True)
-def _search(root, pos, goal, heading, cand, rot, width, turn_ticks, turns, occ, reserve, nxt, wanted,
+def _search(root, pos, goal, heading, cand, rot, shake, width, turn_ticks, turns, occ, reserve, nxt, wanted,
             sorted_, at, parent, stack):  # pragma: no cover
     """PIBT from *root* (undecided): take the best free candidate, pushing its robot first (an explicit stack)."""
-    _open(root, -1, pos, goal, heading, cand, rot, width, turn_ticks, turns, sorted_, at, parent)
+    _open(root, -1, pos, goal, heading, cand, rot, shake, width, turn_ticks, turns, sorted_, at, parent)
     stack[0] = root
     top = 1
     while top > 0:
@@ -189,7 +191,7 @@ def _search(root, pos, goal, heading, cand, rot, width, turn_ticks, turns, occ, 
             nxt[k] = c
             reserve[c] = k
             if o >= 0 and o != k and nxt[o] == -1:
-                _open(o, k, pos, goal, heading, cand, rot, width, turn_ticks, turns, sorted_, at, parent)
+                _open(o, k, pos, goal, heading, cand, rot, shake, width, turn_ticks, turns, sorted_, at, parent)
                 stack[top] = o
                 top += 1
                 pushed = True
@@ -205,7 +207,7 @@ def _search(root, pos, goal, heading, cand, rot, width, turn_ticks, turns, occ, 
 
 
 @njit(cache=True)
-def _open(k, par, pos, goal, heading, cand, rot, width, turn_ticks, turns, sorted_, at, parent):  # pragma: no cover
+def _open(k, par, pos, goal, heading, cand, rot, shake, width, turn_ticks, turns, sorted_, at, parent):  # pragma: no cover
     """Rank robot *k*'s candidate cells into ``sorted_[k]`` (-1 after the last), pushed by *par* (-1: none)."""
     p, h, g = pos[k], heading[k], goal[k]
     gx, gy = g % width, g // width
@@ -219,6 +221,8 @@ def _open(k, par, pos, goal, heading, cand, rot, width, turn_ticks, turns, sorte
         if d == 4:
             c, q, r = p, 0, 15
             after = h
+            if shake[k]:
+                r += 1 << 40  # only when it has nowhere to go
         else:
             c = p - width if d == 0 else p + 1 if d == 1 else p + width if d == 2 else p - 1
             q = (d - h) % 4

@@ -2,6 +2,7 @@
 
 Each tick costs one kernel event for the whole fleet (two when robots
 arrived on the last one: their processes take their next goal in between),
+processed after every other event of its instant (:func:`last_of_instant`),
 one call of the compiled :func:`.pibt_core.plan_tick`, and Python work only
 for what changes: the goal distances of a robot that moved or got a new goal,
 the cell layer's move of each robot that moves (:meth:`Traffic.step`, which
@@ -10,10 +11,24 @@ holds the cells and logs the move), a row per turn.
 from __future__ import annotations
 
 import numpy as np
+import simpy
+from simpy.core import NORMAL
 
 from ..distances import cell_table
 from ..energy import Stranded
 from .pibt_core import START, TURN_CCW, TURN_CW, WAIT, Scratch, plan_tick
+
+
+LAST = NORMAL + 1
+"""The priority of the fleet's wake-ups: after every other event (NORMAL, URGENT) of the same instant."""
+
+
+def last_of_instant(env: simpy.Environment, delay: float) -> simpy.Event:
+    """An event *delay* s from now, processed after every other event of that instant (a timeout of lower priority)."""
+    event = simpy.Event(env)
+    event._ok, event._value = True, None  # triggered as Timeout triggers itself; scheduled at LAST instead of NORMAL
+    env.schedule(event, LAST, delay)
+    return event
 
 
 class Fleet:
@@ -39,6 +54,7 @@ class Fleet:
         self.busy = np.zeros(n, np.int64)
         """the tick from which a robot mid-turn or starting up may decide again"""
         self.stuck = np.zeros(n, np.int64)
+        self.shake = np.zeros(n, bool)
         self.tie = router.rng.random(n)
         self.prio = self.tie.copy()
         self.rot = router.rng.integers(4, size=n).astype(np.int64)
@@ -53,6 +69,8 @@ class Fleet:
 
     def start(self, k: int, robot, goal, arrived, until):
         """Robot *k* travels to *goal* from now on; returns its trip."""
+        if k in self.router.trips:  # a trip it left without waiting for its end
+            self.stop(k)
         x, y = goal
         trip = (y * self.width + x, arrived, until)
         self.router.trips[k] = trip
@@ -76,20 +94,20 @@ class Fleet:
         self.maps[k] = None
 
     def run(self):
-        """Process: decide every tick; robots that arrived learn it at the start of the next one."""
+        """Process: decide on every tick, after everything else of that instant (trips handed over on the tick
+        count); robots that arrived learn it first, and may hand over their next goal before the decision."""
         env, step_s = self.env, self.clock.step_s
         tick, delay = self.clock.next_tick()
-        if delay > 0:
-            yield env.timeout(delay)
         while True:
-            self.tick(tick)
-            tick += 1
-            yield env.timeout(max(0.0, tick * step_s - env.now))
+            yield last_of_instant(env, delay)
             if self.arrivals:
                 arrivals, self.arrivals = self.arrivals, []
                 for event in arrivals:
                     event.succeed()
-                yield env.timeout(0)  # their processes hand over their next goals before this tick's decision
+                yield last_of_instant(env, 0.0)
+            self.tick(tick)
+            tick += 1
+            delay = max(0.0, tick * step_s - env.now)
 
     def tick(self, tick: int) -> None:
         """One decision for every travelling robot, then the moves, turns and start-ups it makes."""
@@ -105,7 +123,7 @@ class Fleet:
         router, s = self.router, self.scratch
         fixed = self.busy > tick
         n = plan_tick(order, self.pos, self.goal, self.heading, self.lastdir, self.cand, self.rot, fixed,
-                      self._blocked(), self.width, router.turn_ticks, router.restart_ticks > 0, s)
+                      self.shake, self._blocked(), self.width, router.turn_ticks, router.restart_ticks > 0, s)
         failed = self._commit(s.moves[:n].tolist(), s.nxt)
         action = s.action[order]
         turning = order[(action == TURN_CW) | (action == TURN_CCW)]
@@ -118,7 +136,9 @@ class Fleet:
         self.stuck[order[action != WAIT]] = 0
         self.stuck[waits] += 1
         over = waits[self.stuck[waits] >= router.settings.stuck_ticks]
-        self.prio[over], self.stuck[over] = self.tie[over], 0
+        self.prio[over], self.stuck[over] = -self.prio[over], 0  # robots stuck together swap their order
+        self.shake[order] = False
+        self.shake[over[s.wanted[over] >= 0]] = True  # stuck before an obstacle: step round it next tick
         self._wanted(order[s.wanted[order] >= 0])
 
     def _gather(self, trips) -> None:

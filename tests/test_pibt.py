@@ -1,0 +1,180 @@
+"""The ``pibt`` router: its timeline on an empty floor, turns and start-ups, dead ends, obstacles, invariants."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from helpers import inline_scenario, run_generated
+
+from warehouse_ops.agents.robots import Robot
+from warehouse_ops.eventlog import EventLog, to_frame
+from warehouse_ops.invariants import check_log
+from warehouse_ops.routing.pibt_core import MOVE, WAIT, Scratch, plan_tick
+from warehouse_ops.scenario import GenerateConfig, load_scenario
+from warehouse_ops.simulation import build_layout, simulate
+from warehouse_ops.world import World
+
+ROOT = Path(__file__).resolve().parents[1]
+CORRIDOR = """\
+##########
+#H.......#
+#P......D#
+##########
+"""
+NO_ORDERS = {"outbound": {"rate_per_hour": 0}, "inbound": {"rate_per_hour": 0}}
+
+
+def world_on(layout: str, robots: int = 1, place: dict[int, tuple[int, int]] | None = None, **motion) -> World:
+    """A started world on *layout* with *robots* robots routed by ``pibt`` that only go where they are sent
+    (no orders, no process of their own), robot i put on its cell of *place* first."""
+    sc = inline_scenario(layout, robots={"count": robots, **motion}, orders=NO_ORDERS, policies={"routing": "pibt"})
+    world = World(sc, build_layout(sc), EventLog())
+    for i, cell in (place or {}).items():
+        world.homes[i] = cell
+    run = Robot.run
+    Robot.run = lambda self: (_ for _ in ())
+    try:
+        world.start()
+    finally:
+        Robot.run = run
+    return world
+
+
+def send(world: World, trips: dict[int, tuple[int, int]], until: float = 200.0) -> dict[int, float]:
+    """Send robot i to its cell of *trips* at t = 0; when each arrived."""
+    arrived = {}
+
+    def go(i, goal):
+        yield from world.router.travel(world.router.robots[i], goal)
+        arrived[i] = world.env.now
+
+    for i, goal in trips.items():
+        world.env.process(go(i, goal))
+    world.env.run(until=until)
+    return arrived
+
+
+def rows(world: World, event: str, agent: str = "robot-0") -> list[tuple]:
+    df = to_frame(world.log.table())
+    df = df[(df["event"] == event) & (df["agent"] == agent)]
+    return [(float(t), int(x), int(y)) for t, x, y in zip(df["t"], df["x"], df["y"])]
+
+
+def test_a_robot_reaches_its_goal_in_its_bfs_distance_of_ticks():
+    world = world_on(CORRIDOR)
+    assert send(world, {0: (8, 1)}) == {0: 7.0}
+    assert rows(world, "move") == [(float(t), 2 + t, 1) for t in range(7)]
+    assert rows(world, "turn") == []
+
+
+def test_a_quarter_turn_costs_its_ticks_and_is_logged():
+    for turn_s, ticks in ((1.0, 1), (1.5, 2), (2.0, 2)):
+        world = world_on(CORRIDOR, turn_s=turn_s)
+        assert send(world, {0: (8, 1)}) == {0: 7.0 + ticks}
+        assert rows(world, "turn") == [(0.0, 1, 1)]  # north to east, at the start
+        assert world.router.robots[0].heading == 90
+        assert rows(world, "move")[0] == (float(ticks), 2, 1)
+
+
+def test_a_u_turn_is_two_quarter_turns():
+    world = world_on(CORRIDOR, turn_s=1.0)
+    assert send(world, {0: (1, 2)}) == {0: 3.0}  # north to south: two turns, then the move
+    assert [t for t, _, _ in rows(world, "turn")] == [0.0, 1.0]
+
+
+def test_acceleration_holds_the_restart_ticks_before_a_run():
+    world = world_on(CORRIDOR, accel=0.5)  # speed 1: 2 s to top speed, 2 ticks
+    assert send(world, {0: (8, 1)}) == {0: 9.0}
+    assert rows(world, "move")[0] == (2.0, 2, 1)
+
+
+DEAD_END = """\
+#########
+#HH.....#
+#P.....D#
+#.#######
+#.#######
+#.#######
+#########
+"""
+
+
+def test_no_livelock_at_a_dead_end():
+    """One robot goes to the end of a one-wide dead end while another comes out of it."""
+    world = world_on(DEAD_END, robots=2, place={1: (1, 4)})
+    arrived = send(world, {0: (1, 5), 1: (7, 1)})
+    assert set(arrived) == {0, 1} and max(arrived.values()) < 40
+    assert check_log(to_frame(world.log.table()), world.layout.free) == []
+
+
+def test_a_robot_that_cannot_be_pushed_is_never_entered():
+    world = world_on(CORRIDOR, robots=2, place={1: (4, 1)})  # robot-1 stands idle in the way
+    arrived = send(world, {0: (8, 1)})
+    assert 9.0 <= arrived[0] <= 9.0 + 2 * world.router.settings.stuck_ticks  # it waits, then steps round
+    assert (4, 1) not in {(x, y) for _, x, y in rows(world, "move")}
+
+
+def test_a_human_is_an_obstacle():
+    world = world_on(CORRIDOR)
+    world.traffic.place("human-9", (5, 1), human=True)  # stands still
+    arrived = send(world, {0: (8, 1)})
+    assert 9.0 <= arrived[0] <= 9.0 + 2 * world.router.settings.stuck_ticks
+    assert (5, 1) not in {(x, y) for _, x, y in rows(world, "move")}
+
+
+def test_the_kernel_never_swaps_and_the_pusher_takes_the_cell():
+    """Two robots in a one-wide corridor, each with its goal behind the other: the higher one pushes."""
+    width = 6  # cells 0..5 in a row, heading east for both
+    pos = np.array([1, 2], np.int64)
+    cand = np.array([[-1, 2, -1, 4, 3], [-1, 0, -1, 2, 1]], np.int64)  # robot 0 wants east, robot 1 west
+    cand[1] = [-1, 4, -1, 2, 3]
+    s = Scratch(width, 2)
+    n = plan_tick(np.array([0, 1], np.int64), pos, np.array([5, 0], np.int64), np.array([1, 1], np.int64),
+                  np.full(2, -1, np.int64), cand, np.zeros(2, np.int64), np.zeros(2, bool), np.zeros(2, bool), np.zeros(0, np.int64),
+                  width, 0, False, s)
+    assert s.nxt.tolist() == [2, 3] and s.moves[:n].tolist() == [1, 0]  # the pushed robot moves first
+    assert s.action.tolist() == [MOVE, MOVE]
+    fixed = np.array([False, True])
+    n = plan_tick(np.array([0, 1], np.int64), pos, np.array([5, 0], np.int64), np.array([1, 1], np.int64),
+                  np.full(2, -1, np.int64), cand, np.zeros(2, np.int64), fixed, np.zeros(2, bool), np.zeros(0, np.int64),
+                  width, 0, False, s)
+    assert n == 0 and s.nxt.tolist() == [1, 2] and s.action.tolist() == [WAIT, WAIT]
+
+
+layouts = st.builds(
+    GenerateConfig,
+    rack_rows=st.integers(1, 3), rack_blocks=st.integers(1, 2), rack_length=st.integers(2, 5),
+    rack_depth=st.sampled_from([1, 2]), aisle_width=st.integers(1, 2), cross_aisle_width=st.integers(1, 2),
+    front_width=st.integers(2, 4), station_cells=st.integers(1, 2),
+)
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(cfg=layouts, robots=st.integers(1, 12), humans=st.integers(0, 3), seed=st.integers(0, 2**31),
+       turn_s=st.sampled_from([0.0, 1.0]), accel=st.sampled_from([None, 1.0]))
+def test_every_pibt_run_obeys_the_invariants(cfg, robots, humans, seed, turn_s, accel):
+    result = run_generated(cfg, seed=seed, humans={"count": humans},
+                           robots={"count": robots, "patience_s": 1.5, "turn_s": turn_s, "accel": accel},
+                           orders={"outbound": {"rate_per_hour": 300}, "inbound": {"rate_per_hour": 150}},
+                           policies={"routing": "pibt"})
+    if result is None:
+        return
+    assert check_log(result.events(), result.layout.free) == []
+
+
+def test_small_runs_completes_orders_and_is_deterministic_at_a_seed():
+    sc = load_scenario(ROOT / "scenarios" / "small.yaml", ["policies.routing=pibt", "duration_s=300", "warmup_s=0"])
+    first = simulate(sc, progress=False)
+    assert check_log(first.events(), first.layout.free) == []
+    assert first.kpis["orders_completed"] > 0 and first.kpis["travel_cells"] > 0
+    assert simulate(sc, progress=False).frame.equals(first.frame)
+
+
+def test_lifelong_wfi_reaches_goals():
+    sc = load_scenario(ROOT / "scenarios" / "lifelong_wfi.yaml",
+                       ["policies.routing=pibt", "duration_s=40", "robots.count=64"])
+    result = simulate(sc, progress=False)
+    assert check_log(result.events(), result.layout.free) == []
+    assert result.kpis["goals_reached"] > 20
