@@ -21,6 +21,8 @@ BENCHMARKS = (
      "operations_speed.py"),
     ("pick sequencing vs brute force; line vs order vs wave batching", "sequencing.py"),
     ("simulation vs pogema: medium map, 100 agents", "pogema_speed.py"),
+    ("routing: pibt, lifelong, robot moves per second at 100 and 1,000 robots (and 10,000 with --full)",
+     "pibt_scale.py"),
     ("routing on a tight floor: astar-reserve vs astar, common random numbers", "reserve_vs_astar.py"),
     ("slotting: decision time per slot choice; maxspace-q vs emptiest, common random numbers",
      "slotting_speed.py"),

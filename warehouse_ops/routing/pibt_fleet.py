@@ -82,7 +82,7 @@ class Fleet:
         self.heading[k] = robot.heading // 90 % 4
         self.lastdir[k] = -1
         self.prio[k], self.stuck[k] = self.tie[k], 0
-        self.maps[k] = self.distances.to(goal).ravel()
+        self.maps[k] = memoryview(self.distances.to(goal).ravel())  # its items are ints: fast to index one by one
         self.stale.add(k)
         return trip
 
@@ -143,15 +143,18 @@ class Fleet:
 
     def _gather(self, trips) -> None:
         """The goal distances of the candidate cells of each robot that moved or got a new goal."""
-        w, h, cand, pos, maps = self.width, self.height, self.cand, self.pos, self.maps
-        for k in self.stale:
-            if k not in trips:
-                continue
+        w, h, pos, maps = self.width, self.height, self.pos, self.maps
+        ks = [k for k in self.stale if k in trips]
+        self.stale.clear()
+        if not ks:
+            return
+        rows = []
+        for k in ks:
             p, dm = int(pos[k]), maps[k]
             x, y = p % w, p // w
-            cand[k] = (dm[p - w] if y else -1, dm[p + 1] if x < w - 1 else -1,
-                       dm[p + w] if y < h - 1 else -1, dm[p - 1] if x else -1, dm[p])
-        self.stale.clear()
+            rows.append((dm[p - w] if y else -1, dm[p + 1] if x < w - 1 else -1,
+                         dm[p + w] if y < h - 1 else -1, dm[p - 1] if x else -1, dm[p]))
+        self.cand[ks] = rows
 
     def _blocked(self) -> np.ndarray:
         """Cells no travelling robot may enter: held by other agents, or (with safety stops) near a human."""
