@@ -13,11 +13,14 @@ travelling) come as ``blocked``.
 robot takes its best free candidate; if another robot stands there, that one
 must move first (it inherits the priority) and may not take the pusher's
 cell; a robot with no way out stays, and its pusher tries its next
-candidate. Candidates are ranked by the ticks to the goal through them: a
+candidate; a robot does not follow a line of moves that ends in its own
+cell (a rotation the cell layer cannot make). Candidates are ranked by the ticks to the goal through them: a
 move costs one tick, its quarter turns ``turn_ticks`` each, then the
 neighbour's distance, and a lower bound on the turns left from there;
 staying costs a tick more than the best move, so a robot stays rather than
-step away unless its goal lies straight ahead. A robot to ``shake`` stays
+step away unless its goal lies straight ahead. Ties go to a cell no robot
+stands on, then to the fewest turns, then to a per-robot seeded rotation of
+the directions (``rot``). A robot to ``shake`` stays
 only when it has nowhere to go (it steps round an obstacle in its way).
 
 Then the motion model: a robot whose chosen cell is not straight ahead
@@ -163,7 +166,7 @@ def _plan(order, pos, goal, heading, lastdir, cand, rot, fixed, shake, blocked, 
 def _search(root, pos, goal, heading, cand, rot, shake, width, turn_ticks, turns, occ, reserve, nxt, wanted,
             sorted_, at, parent, stack):  # pragma: no cover
     """PIBT from *root* (undecided): take the best free candidate, pushing its robot first (an explicit stack)."""
-    _open(root, -1, pos, goal, heading, cand, rot, shake, width, turn_ticks, turns, sorted_, at, parent)
+    _open(root, -1, pos, goal, heading, cand, rot, shake, width, turn_ticks, turns, occ, sorted_, at, parent)
     stack[0] = root
     top = 1
     while top > 0:
@@ -188,10 +191,12 @@ def _search(root, pos, goal, heading, cand, rot, shake, width, turn_ticks, turns
             o = occ[c]
             if o >= 0 and o != k and nxt[o] == p:
                 continue  # a swap
+            if o >= 0 and o != k and nxt[o] != -1 and _closes_cycle(o, p, pos, nxt, occ):
+                continue  # a rotation: the cell layer cannot move it
             nxt[k] = c
             reserve[c] = k
             if o >= 0 and o != k and nxt[o] == -1:
-                _open(o, k, pos, goal, heading, cand, rot, shake, width, turn_ticks, turns, sorted_, at, parent)
+                _open(o, k, pos, goal, heading, cand, rot, shake, width, turn_ticks, turns, occ, sorted_, at, parent)
                 stack[top] = o
                 top += 1
                 pushed = True
@@ -207,7 +212,8 @@ def _search(root, pos, goal, heading, cand, rot, shake, width, turn_ticks, turns
 
 
 @njit(cache=True)
-def _open(k, par, pos, goal, heading, cand, rot, shake, width, turn_ticks, turns, sorted_, at, parent):  # pragma: no cover
+def _open(k, par, pos, goal, heading, cand, rot, shake, width, turn_ticks, turns, occ, sorted_, at,
+          parent):  # pragma: no cover
     """Rank robot *k*'s candidate cells into ``sorted_[k]`` (-1 after the last), pushed by *par* (-1: none)."""
     p, h, g = pos[k], heading[k], goal[k]
     gx, gy = g % width, g // width
@@ -219,7 +225,7 @@ def _open(k, par, pos, goal, heading, cand, rot, shake, width, turn_ticks, turns
         if dist < 0:
             continue
         if d == 4:
-            c, q, r = p, 0, 15
+            c, q, r = p, 0, 63
             after = h
             if shake[k]:
                 r += 1 << 40  # only when it has nowhere to go
@@ -227,11 +233,11 @@ def _open(k, par, pos, goal, heading, cand, rot, shake, width, turn_ticks, turns
             c = p - width if d == 0 else p + 1 if d == 1 else p + width if d == 2 else p - 1
             q = (d - h) % 4
             q = 1 if q == 3 else q
-            r = q * 4 + (d - rot[k]) % 4
+            r = (16 if occ[c] >= 0 else 0) + q * 4 + (d - rot[k]) % 4  # ties: free cells first, then straight on
             after = d
         sx, sy = gx - c % width, gy - c // width
         left = turns[after, (sx > 0) - (sx < 0) + 1, (sy > 0) - (sy < 0) + 1]
-        key = ((1 + dist + turn_ticks * (q + left)) * 16 + r)
+        key = (1 + dist + turn_ticks * (q + left)) * 64 + r
         i = n
         while i > 0 and keys[i - 1] > key:
             keys[i] = keys[i - 1]
@@ -244,6 +250,20 @@ def _open(k, par, pos, goal, heading, cand, rot, shake, width, turn_ticks, turns
         sorted_[k, i] = cells[i] if i < n else -1
     at[k] = 0
     parent[k] = par
+
+
+@njit(cache=True)
+def _closes_cycle(o, target, pos, nxt, occ):  # pragma: no cover
+    """Whether the line of decided moves from robot *o* on ends in cell *target* (looks 64 robots ahead at most)."""
+    cell = nxt[o]
+    for _ in range(64):
+        if cell == target:
+            return True
+        j = occ[cell]
+        if j < 0 or nxt[j] == -1 or nxt[j] == pos[j]:
+            return False
+        cell = nxt[j]
+    return False
 
 
 @njit(cache=True)

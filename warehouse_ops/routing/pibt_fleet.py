@@ -59,6 +59,8 @@ class Fleet:
         self.prio = self.tie.copy()
         self.rot = router.rng.integers(4, size=n).astype(np.int64)
         self.maps: list = [None] * n
+        self.by_goal: dict[int, list] = {}
+        """goal cell index -> [its distance map, how many travelling robots use it]"""
         self.stale: set[int] = set()
         self.guarded: set[int] = set()
         """travelling robots whose trip ends early when its *until* fires"""
@@ -82,7 +84,7 @@ class Fleet:
         self.heading[k] = robot.heading // 90 % 4
         self.lastdir[k] = -1
         self.prio[k], self.stuck[k] = self.tie[k], 0
-        self.maps[k] = memoryview(self.distances.to(goal).ravel())  # its items are ints: fast to index one by one
+        self.maps[k] = self._map(trip[0], goal)
         self.stale.add(k)
         return trip
 
@@ -92,6 +94,19 @@ class Fleet:
         self.travelling.discard(self.names[k])
         self.guarded.discard(k)
         self.maps[k] = None
+        g = int(self.goal[k])
+        entry = self.by_goal[g]
+        entry[1] -= 1
+        if not entry[1]:
+            del self.by_goal[g]
+
+    def _map(self, g: int, goal) -> memoryview:
+        """The distance map of goal cell *goal* (index *g*), shared by the robots travelling to it."""
+        entry = self.by_goal.get(g)
+        if entry is None:  # a memoryview's items are ints: fast to read one by one
+            entry = self.by_goal[g] = [memoryview(self.distances.to(goal).ravel()), 0]
+        entry[1] += 1
+        return entry[0]
 
     def run(self):
         """Process: decide on every tick, after everything else of that instant (trips handed over on the tick
