@@ -39,10 +39,13 @@ def one_run(robots: int, steps: int, turn_s: float) -> dict:
     import scipy.ndimage  # noqa: F401
     import scipy.sparse.csgraph  # noqa: F401
 
-    import warehouse_ops.routing.pibt_core  # noqa: F401  (loads the compiled kernel)
+    from warehouse_ops.routing.pibt_core import Scratch, plan_tick
     from warehouse_ops.lifelong import rack_faces
     from warehouse_ops.scenario import scenario_from_dict
     from warehouse_ops.simulation import build_layout, simulate
+    one, none = np.zeros(1, np.int64), np.zeros(0, np.int64)
+    plan_tick(one, one, one, one, one - 1, np.zeros((1, 5), np.int64), one, one > 0, one > 0, none, 1, 0, False,
+              Scratch(1, 1))  # loads the compiled kernel from its cache: process start, too
     with tempfile.TemporaryDirectory() as tmp:
         cells = Path(tmp) / "cells.csv"
         data = {"name": "pibt_scale", "seed": 0, "duration_s": steps, "layout": FLOOR,

@@ -178,3 +178,12 @@ def test_lifelong_wfi_reaches_goals():
     result = simulate(sc, progress=False)
     assert check_log(result.events(), result.layout.free) == []
     assert result.kpis["goals_reached"] > 20
+
+
+def test_robots_that_run_flat_strand_where_they_stand():
+    sc = load_scenario(ROOT / "scenarios" / "peak_fleet.yaml",
+                       ["duration_s=450", "warmup_s=0", "policies.routing=pibt", "robots.battery.capacity=150",
+                        "robots.battery.low=0.05", "robots.battery.high=0.1"])
+    result = simulate(sc, progress=False)
+    assert (result.frame["event"] == "battery_empty").sum() > 3
+    assert check_log(result.events(), result.layout.free, sc.robots.battery) == []

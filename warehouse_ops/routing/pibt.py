@@ -31,6 +31,7 @@ import math
 from pydantic import Field
 
 from ..distances import DistanceMaps
+from ..energy import Stranded
 from ..layout import Cell, Layout
 from ..motion import Motion
 from ..strict import Strict
@@ -100,6 +101,8 @@ class PibtRouter(Router):
         """Process: hand *goal* to the fleet and wait until *robot* is there (or *until* fires)."""
         if robot.cell == goal:
             return
+        if robot.battery is not None and robot.battery.level() <= 0:
+            raise Stranded  # idling emptied it: it strands now, as on the first move of any other router
         k = self.slot[robot.name]
         arrived = self.world.env.event()
         trip = self.fleet.start(k, robot, goal, arrived, until)

@@ -39,6 +39,7 @@ class Fleet:
         self.env, self.clock, self.traffic, self.log = world.env, world.clock, world.traffic, world.log
         self.distances = world.distances
         self.safety_stop = world.config.safety.stop
+        self.batteries = world.batteries
         layout = world.layout
         self.width, self.height = layout.width, layout.height
         self.table = cell_table(self.width, self.height)
@@ -129,6 +130,9 @@ class Fleet:
         trips = self.router.trips
         for k in [k for k in self.guarded if trips[k][2].triggered]:
             self.stop(k)
+        if self.batteries:  # idle drain can empty a battery while its robot stands
+            for k in [k for k in trips if self.batteries[self.names[k]].level() <= 0]:
+                self._strand(k)
         if not trips:
             return
         idx = np.fromiter(trips, np.int64, len(trips))
@@ -189,11 +193,9 @@ class Fleet:
             c = int(nxt[k])
             try:
                 moved = step(names[k], table[c])
-            except Stranded:  # the battery ran flat on entering the cell: the robot's process ends its run
+            except Stranded:  # the battery ran flat on entering the cell
                 pos[k] = c
-                arrived = trips[k][1]
-                self.stop(k)
-                arrived.fail(Stranded())
+                self._strand(k)
                 continue
             if not moved:  # an agent was granted the cell this instant
                 lastdir[k] = -1
@@ -211,6 +213,12 @@ class Fleet:
                 self.arrivals.append(trips[k][1])
                 self.stop(k)
         return failed
+
+    def _strand(self, k: int) -> None:
+        """Robot *k*'s battery is flat: its trip ends in :class:`Stranded` (its process strands it)."""
+        arrived = self.router.trips[k][1]
+        self.stop(k)
+        arrived.fail(Stranded())
 
     def _turn(self, turning: np.ndarray, tick: int) -> None:
         """Each robot of *turning* starts a quarter turn now, logged as the simulator logs turns."""
