@@ -115,9 +115,10 @@ def test_the_largest_allowed_grid_validates_in_seconds():
     assert width * height <= limits.value("grid_cells") < (width + 11) * height
     from warehouse_ops.generate import generate_layout_text
     text = generate_layout_text(config)
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.process_time()
     layout = parse_layout_text(text, "big")
-    assert time.perf_counter() - started < 15  # about 2 s here, on a loaded 2-core machine
+    assert time.process_time() - cpu < 15  # about 2 s of CPU here
+    assert time.perf_counter() - started < 60  # wall: other work may share the cores
     assert len(layout.slots) == 625_600 and len(layout.stations) == 60
     with pytest.raises(InputError, match="layout.generate: the grid would be 1,034 x 1,023 cells"):
         from warehouse_ops.scenario import scenario_from_dict
