@@ -2,7 +2,11 @@
 
 Both answer the same route queries on the same 161x63 warehouse grid, query by
 query in one loop (the order of the two alternates every query), so machine
-noise hits both alike; the figure is the ratio of their query rates.
+noise hits both alike; the figure is the ratio of their query rates. Ours is
+timed as ``warehouse-ops route`` answers a query (:func:`queries.answer_one`):
+the router's plan, the path's validation and the ``optimal`` column from an
+independent BFS, all inside the timed region; process start (imports, loading
+the compiled BFS once) is not.
 
 Workloads:
 
@@ -10,11 +14,11 @@ Workloads:
    drawn uniformly from a finite pool of slot access cells and station cells
    (every station cell plus randomly chosen access cells, ~200 in all), as a
    simulation issues them. Our router is built once before the loop and its
-   distance-map cache starts empty: every first query to a goal pays its BFS
-   inside the timed region.
+   distance-map cache starts empty (as does the validation's): every first
+   query to a goal pays its BFS inside the timed region.
 2. **scen file, cold cache**: the first rows of the MovingAI scenario
    warehouse-10-20-10-2-1-random-1.scen, whose goals are all distinct, so
-   every one of our queries pays a BFS.
+   every one of our queries pays a BFS (two, with the validation's).
 
 Baseline: ``networkx.astar_path(G, s, g, heuristic=manhattan)`` on
 ``grid_graph(layout)`` (the same 4-connected graph of free cells). Every query
@@ -37,7 +41,6 @@ from pathlib import Path
 
 import networkx as nx
 import numpy as np
-import scipy.sparse.csgraph  # noqa: F401  (loaded here, not on our router's first cold query)
 
 try:
     from benchmarks.common import fmt, peak_rss_mb, print_figure
@@ -47,7 +50,7 @@ except ImportError:  # run as a script: benchmarks/ is sys.path[0], or not impor
 
 from warehouse_ops.distances import DistanceMaps, components
 from warehouse_ops.layout import parse_movingai, read_grid
-from warehouse_ops.queries import read_scen, valid_path
+from warehouse_ops.queries import Query, answer_one, read_scen, valid_path
 from warehouse_ops.routing.astar import AStarRouter, grid_graph
 
 DATA = Path(__file__).resolve().parents[1] / "data"  # bundled: see data/README.md
@@ -106,7 +109,7 @@ def race(grid, graph, queries, baseline_every=1):
     Returns a dict of times and counts; raises if any checked path disagrees.
     """
     router = AStarRouter(grid, DistanceMaps(grid.free))
-    cache = router.distances._trees  # read only, outside the timed region, to split cold/warm time
+    truth = DistanceMaps(grid.free, budget_mb=16)  # route's validation column, as queries.answer makes it
 
     heuristic = lambda a, b: abs(a[0] - b[0]) + abs(a[1] - b[1])  # noqa: E731  (plain nx A*)
     clock = time.perf_counter
@@ -115,15 +118,16 @@ def race(grid, graph, queries, baseline_every=1):
     steps = 0
     gc.collect()
     for i, (s, g) in enumerate(queries):
-        cold = g not in cache
+        cold = not router.distances.cached(g)
         run_base = i % baseline_every == 0
         base = None
         if run_base and i % 2:  # alternate who goes first
             t0 = clock()
             base = nx.astar_path(graph, s, g, heuristic=heuristic)
             t_base += clock() - t0
+        q = Query(s, g, f"query {i}")
         t0 = clock()
-        ours = router.plan(s, g)
+        ours = answer_one(router, grid, truth, q).path
         dt = clock() - t0
         if run_base and not i % 2:
             t0 = clock()
@@ -196,6 +200,7 @@ def main(argv=None) -> dict:
     repeats = args.repeats or (1 if q else 3)
 
     t_start = time.perf_counter()
+    DistanceMaps(np.ones((1, 1), bool)).to((0, 0))  # load the compiled BFS (process start, as route's)
     rng = np.random.default_rng(args.seed)
     grid, featured, source = load_layouts()
     graph = grid_graph(grid)

@@ -33,8 +33,10 @@ SCALING_ROBOTS = (25, 50, 100, 150)
 PLAIN = ["robots.turn_s=0", "robots.accel=null"]
 
 
-def moves_per_second(duration_s: float, robots: int = 100, overrides: tuple[str, ...] = ()) -> dict:
-    """Simulate medium.yaml's plain model (then *overrides*, ``key=value``) for *duration_s*; robot moves per second."""
+def moves_per_second(duration_s: float, robots: int = 100, overrides: tuple[str, ...] = (),
+                     keep_frame: bool = False) -> dict:
+    """Simulate medium.yaml's plain model (then *overrides*, ``key=value``) for *duration_s*; robot moves per second
+    (with the event log's frame as ``frame`` if *keep_frame*)."""
     from warehouse_ops.scenario import load_scenario
     from warehouse_ops.simulation import simulate
     sc = load_scenario(MEDIUM, [f"duration_s={duration_s}", "warmup_s=0", f"robots.count={robots}", *PLAIN,
@@ -50,7 +52,7 @@ def moves_per_second(duration_s: float, robots: int = 100, overrides: tuple[str,
             "cpu_moves_per_s": moves / cpu, "run_cpu_moves_per_s": moves / result.run_cpu_s,
             "run_agent_moves_per_s": agent_moves / result.run_s,
             "events": result.kpis["events"], "events_per_s": result.kpis["events"] / wall,
-            "sim_s_per_wall_s": duration_s / wall}
+            "sim_s_per_wall_s": duration_s / wall} | ({"frame": result.frame} if keep_frame else {})
 
 
 def full_run_peak_mb(duration_s: float | None = None) -> dict:

@@ -19,7 +19,8 @@ stations at once and the crowd blocks their exits.
 """
 from __future__ import annotations
 
-import bisect
+import heapq
+import itertools
 import math
 
 import numpy as np
@@ -126,19 +127,27 @@ class Edd(Nearest):
 
 
 class Dispatcher:
-    """Pairs pending tasks with idle robots by a rule (a :class:`DispatchRule`)."""
+    """Pairs pending tasks with idle robots by a rule (a :class:`DispatchRule`).
+
+    Pending tasks wait in one heap per station, ordered by the rule's queue key
+    and then by arrival, so the next task to go is the least head among the
+    stations below their cap: a look at each station, however long the backlog.
+    """
 
     def __init__(self, world, rule: DispatchRule):
         self.world = world
         self.rule = rule
-        self.pending: list[Trip] = []
+        self.waiting = {s.id: [] for s in world.layout.stations}
+        self.pending = 0
+        self._arrivals = itertools.count()
         self.idle: dict[str, object] = {}
         self.cap = {s.id: s.capacity + len(world.queue_cells[s.id].items) for s in world.layout.stations}
         self.heading = {s.id: 0 for s in world.layout.stations}
 
     def submit(self, task: Trip) -> None:
         """A new task waits for a robot."""
-        bisect.insort(self.pending, task, key=self.rule.queue_key)
+        heapq.heappush(self.waiting[task.station.id], (self.rule.queue_key(task), next(self._arrivals), task))
+        self.pending += 1
         self._assign()
 
     def robot_idle(self, robot) -> None:
@@ -157,11 +166,13 @@ class Dispatcher:
 
     def _next_task(self) -> Trip | None:
         """The first pending task (in the rule's queue order) whose station is below its cap."""
-        for k, task in enumerate(self.pending):
-            sid = task.station.id
-            if self.heading[sid] < self.cap[sid]:
-                return self.pending.pop(k)
-        return None
+        heads = [(queue[0], sid) for sid, queue in self.waiting.items()
+                 if queue and self.heading[sid] < self.cap[sid]]
+        if not heads:
+            return None
+        _, sid = min(heads, key=lambda head: head[0][:2])
+        self.pending -= 1
+        return heapq.heappop(self.waiting[sid])[2]
 
     def _assign(self) -> None:
         while self.pending and self.idle:

@@ -1,13 +1,20 @@
-"""Exact 4-connected grid distances: BFS maps cached per goal, and path descent."""
+"""Exact 4-connected grid distances: BFS trees and maps cached per goal, and path descent.
+
+The BFS is the cold cost of every new goal (a route query, a robot's first trip
+to a slot), so numba compiles it; it visits neighbours in ascending cell index
+(up, left, right, down), so its tree is the one a breadth-first search of the
+grid's sorted adjacency gives.
+"""
 from __future__ import annotations
 
 from collections import OrderedDict
-from functools import lru_cache
+from functools import cache, lru_cache
 
 import numpy as np
 
 Cell = tuple[int, int]
 UNREACHABLE = -1
+NO_PARENT = -9999  # the tree's parent of the goal and of unreached cells
 
 
 def components(free: np.ndarray) -> np.ndarray:
@@ -17,41 +24,61 @@ def components(free: np.ndarray) -> np.ndarray:
     return label
 
 
-def grid_csr(free: np.ndarray):
-    """Sparse adjacency matrix of the free cells (index = y * width + x)."""
-    from scipy import sparse
-    h, w = free.shape
-    idx = np.arange(h * w).reshape(h, w)
-    rows, cols = [], []
-    right = free[:, :-1] & free[:, 1:]
-    down = free[:-1, :] & free[1:, :]
-    rows += [idx[:, :-1][right], idx[:-1, :][down]]
-    cols += [idx[:, 1:][right], idx[1:, :][down]]
-    r = np.concatenate(rows)
-    c = np.concatenate(cols)
-    data = np.ones(2 * len(r), dtype=np.float64)
-    return sparse.csr_matrix((data, (np.concatenate([r, c]), np.concatenate([c, r]))), shape=(h * w, h * w))
+def moves(free: np.ndarray) -> np.ndarray:
+    """Per cell (flat, row-major) the free neighbours as bits: 1 up, 2 left, 4 right, 8 down (0 for blocked cells)."""
+    pad = np.pad(free, 1)
+    inner = pad[1:-1, 1:-1]
+    bits = ((inner & pad[:-2, 1:-1]) * 1 + (inner & pad[1:-1, :-2]) * 2 + (inner & pad[1:-1, 2:]) * 4
+            + (inner & pad[2:, 1:-1]) * 8)
+    return np.ascontiguousarray(bits, dtype=np.uint8).ravel()
 
 
-def bfs_levels(order: np.ndarray, pred: np.ndarray, n: int) -> np.ndarray:
-    """Distances from a BFS order and its predecessors (-1 where unreached).
+@cache
+def _compiled():
+    """(:func:`_bfs`, :func:`_walk`) compiled by numba (imported on the first BFS)."""
+    from numba import njit
+    return njit(cache=True, nogil=True)(_bfs), njit(cache=True, nogil=True)(_walk)
 
-    In BFS order each level is the run of the previous level's children, so
-    with ``children[p]`` = how many nodes have their parent at a position
-    <= p, the level starting at b is followed by one starting at
-    1 + children[b - 1]. One lookup per level.
-    """
-    m = len(order)
-    pos = np.empty(n, dtype=np.int64)
-    pos[order] = np.arange(m)
-    children = memoryview(np.cumsum(np.bincount(pos[pred[order[1:]]], minlength=m)))
-    bounds = [0, 1]
-    while bounds[-1] < m:
-        bounds.append(1 + children[bounds[-1] - 1])
-    sizes = np.diff(bounds)
-    dist = np.full(n, UNREACHABLE, dtype=np.int32)
-    dist[order] = np.repeat(np.arange(len(sizes), dtype=np.int32), sizes)
-    return dist
+
+def _bfs(moves, width, goal, parent, dist):  # pragma: no cover  (compiled)
+    """Breadth-first from *goal* (-1: none) over the grid of :func:`moves`: fills *parent* (the next cell towards
+    the goal) and *dist*; neighbours in ascending index, as a search of the grid's sorted adjacency visits them."""
+    parent[:] = NO_PARENT
+    dist[:] = UNREACHABLE
+    if goal < 0:
+        return
+    queue = np.empty(moves.size, np.int64)
+    queue[0] = goal
+    dist[goal] = 0
+    head, tail = 0, 1
+    while head < tail:
+        i = queue[head]
+        head += 1
+        d = dist[i] + 1
+        m = moves[i]
+        for bit, j in ((1, i - width), (2, i - 1), (4, i + 1), (8, i + width)):
+            if m & bit and dist[j] < 0:
+                dist[j] = d
+                parent[j] = i
+                queue[tail] = j
+                tail += 1
+
+
+def _walk(parent, start, goal):  # pragma: no cover  (compiled)
+    """The cell indices from *start* up the tree *parent* to *goal*, both included (empty if none)."""
+    n = 1
+    i = start
+    while i != goal:
+        i = parent[i]
+        if i < 0:
+            return np.empty(0, np.int64)
+        n += 1
+    out = np.empty(n, np.int64)
+    i = start
+    for k in range(n):
+        out[k] = i
+        i = parent[i]
+    return out
 
 
 @lru_cache(maxsize=8)
@@ -64,56 +91,49 @@ class DistanceMaps:
     """Exact BFS shortest-path trees and distance maps to goal cells, kept per goal (LRU).
 
     A goal's tree gives the next cell towards it from every cell, so a path is
-    a walk up the tree; its distance map is derived from the same BFS when a
-    distance is asked for. The cache holds at most *budget_mb* of trees and
-    maps (about 6 bytes per grid cell and goal).
+    a walk up the tree; its distance map comes from the same BFS. The cache
+    holds at most *budget_mb* of trees and maps (about 6 bytes per grid cell
+    and goal on grids under 32,768 cells, 8 above).
     """
 
     def __init__(self, free: np.ndarray, budget_mb: float = 256.0):
         self.free = free
         self.height, self.width = free.shape
-        self.max_maps = max(64, int(budget_mb * 2**20 / (6 * free.size)))
-        self._csr = grid_csr(free)
+        self._small = np.int16 if free.size < 2**15 else np.int32
+        per_goal = free.size * (4 + np.dtype(self._small).itemsize)
+        self.max_maps = max(64, int(budget_mb * 2**20 / per_goal))
+        self._moves = moves(free)
         self._trees: OrderedDict[Cell, tuple] = OrderedDict()
         self.computed = 0
         self._cell = cell_table(self.width, self.height)
 
     def _tree(self, goal: Cell) -> tuple:
-        """(BFS order, predecessors, predecessors as a memoryview, distance map or None)."""
+        """(parents, distance map (height, width))."""
         entry = self._trees.get(goal)
         if entry is not None:
             self._trees.move_to_end(goal)
             return entry
-        from scipy.sparse.csgraph import breadth_first_order
         x, y = goal
         n = self.height * self.width
-        if not (0 <= x < self.width and 0 <= y < self.height) or not self.free[y, x]:
-            order, pred = np.array([], dtype=np.int32), np.full(n, -9999, dtype=np.int32)
-        else:
-            order, pred = breadth_first_order(self._csr, y * self.width + x, directed=True,
-                                              return_predecessors=True)
-            pred = pred.astype(np.int32)
-        entry = [order, pred, memoryview(pred), None]
+        parent, dist = np.empty(n, dtype=np.int32), np.empty(n, dtype=self._small)
+        inside = 0 <= x < self.width and 0 <= y < self.height and self.free[y, x]
+        _compiled()[0](self._moves, self.width, y * self.width + x if inside else -1, parent, dist)
+        dist = dist.reshape(self.height, self.width)
+        dist.flags.writeable = False
+        entry = (parent, dist)
         self._trees[goal] = entry
         self.computed += 1
         if len(self._trees) > self.max_maps:
             self._trees.popitem(last=False)
         return entry
 
+    def cached(self, goal: Cell) -> bool:
+        """Whether *goal*'s tree is in the cache (read without touching its LRU order)."""
+        return goal in self._trees
+
     def to(self, goal: Cell) -> np.ndarray:
         """Distance of every cell to *goal*, shape (height, width); -1 unreachable."""
-        entry = self._tree(goal)
-        if entry[3] is None:
-            if entry[0] is not None and len(entry[0]):
-                dist = bfs_levels(entry[0], entry[1], self.height * self.width)
-            else:
-                dist = np.full(self.height * self.width, UNREACHABLE, dtype=np.int32)
-            small = np.int16 if self.free.size < 2**15 else np.int32
-            dist = dist.astype(small).reshape(self.height, self.width)
-            dist.flags.writeable = False
-            entry[3] = dist
-            entry[0] = None  # the BFS order is only needed for the distances
-        return entry[3]
+        return self._tree(goal)[1]
 
     def distance(self, start: Cell, goal: Cell) -> int:
         """Shortest 4-connected length from *start* to *goal*, or -1."""
@@ -121,13 +141,7 @@ class DistanceMaps:
 
     def path(self, start: Cell, goal: Cell) -> list[Cell] | None:
         """A shortest path start..goal (both included), walked up the goal's tree."""
-        _, _, nxt, _ = self._tree(goal)
-        w, cell = self.width, self._cell
-        i, end = start[1] * w + start[0], goal[1] * w + goal[0]
-        if i != end and nxt[i] < 0:
-            return None
-        path = [start]
-        while i != end:
-            i = nxt[i]
-            path.append(cell[i])
-        return path
+        parent = self._tree(goal)[0]
+        w = self.width
+        walk = _compiled()[1](parent, start[1] * w + start[0], goal[1] * w + goal[0])
+        return list(map(self._cell.__getitem__, walk.tolist())) if len(walk) else None

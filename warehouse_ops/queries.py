@@ -2,10 +2,14 @@
 from __future__ import annotations
 
 import csv
+import itertools
 import json
 import time
 from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
+
+import numpy as np
 
 from . import limits
 from .distances import DistanceMaps
@@ -110,23 +114,43 @@ def valid_path(layout: Layout, path: list[Cell], start: Cell, goal: Cell) -> boo
     """True if *path* runs start..goal through free cells in 4-connected unit steps."""
     if not path or path[0] != start or path[-1] != goal:
         return False
-    if not all(layout.is_free(c) for c in path):
-        return False
-    return all(abs(a[0] - b[0]) + abs(a[1] - b[1]) == 1 for a, b in zip(path, path[1:]))
+    xy = np.fromiter(itertools.chain.from_iterable(path), dtype=np.int64, count=2 * len(path))
+    return _compiled_steps()(layout.free, xy)
+
+
+@cache
+def _compiled_steps():
+    """:func:`_free_unit_steps` compiled by numba (imported on the first check)."""
+    from numba import njit
+    return njit(cache=True)(_free_unit_steps)
+
+
+def _free_unit_steps(free, xy):  # pragma: no cover  (compiled)
+    """True if the cells ``xy`` (x0, y0, x1, y1, ...) are free cells of *free* and each a unit step from the last."""
+    h, w = free.shape
+    for k in range(0, xy.size, 2):
+        x, y = xy[k], xy[k + 1]
+        if not (0 <= x < w and 0 <= y < h and free[y, x]):
+            return False
+        if k and abs(x - xy[k - 2]) + abs(y - xy[k - 1]) != 1:
+            return False
+    return True
 
 
 def answer(router, layout: Layout, queries: list[Query]) -> list[Answer]:
     """Ask *router* every query, timing each; ``optimal`` from an independent BFS."""
     truth = DistanceMaps(layout.free, budget_mb=16)
-    answers = []
-    for q in queries:
-        t0 = time.perf_counter()
-        path = router.plan(q.start, q.goal)
-        dt = time.perf_counter() - t0
-        if path is not None and not valid_path(layout, path, q.start, q.goal):
-            path = None
-        answers.append(Answer(q, path, truth.distance(q.start, q.goal), dt))
-    return answers
+    return [answer_one(router, layout, truth, q) for q in queries]
+
+
+def answer_one(router, layout: Layout, truth: DistanceMaps, q: Query) -> Answer:
+    """*router*'s timed answer to *q*, its path validated, ``optimal`` from *truth* (a BFS of its own)."""
+    t0 = time.perf_counter()
+    path = router.plan(q.start, q.goal)
+    dt = time.perf_counter() - t0
+    if path is not None and not valid_path(layout, path, q.start, q.goal):
+        path = None
+    return Answer(q, path, truth.distance(q.start, q.goal), dt)
 
 
 def write_results(answers: list[Answer], out) -> None:
