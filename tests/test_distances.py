@@ -63,3 +63,22 @@ def test_tree_paths_are_shortest_walks_of_free_neighbours(case, pick):
     assert len(path) - 1 == dist[start[1], start[0]]
     for (ax, ay), (bx, by) in zip(path, path[1:]):
         assert abs(ax - bx) + abs(ay - by) == 1 and free[by, bx]
+
+
+@settings(max_examples=150, deadline=None)
+@given(grids(), st.integers(0, 10**6))
+def test_first_asked_goal_gets_the_same_path_and_length_without_its_tree(case, pick):
+    """A goal's first path (a search stopped at the start) and first distance (a search from both ends) agree
+    with its whole tree, which the second ask builds."""
+    free, goal = case
+    cells = [(x, y) for y in range(free.shape[0]) for x in range(free.shape[1])]
+    start = cells[pick % len(cells)]
+    first = DistanceMaps(free)
+    path, length = first.path(start, goal), DistanceMaps(free).distance(start, goal)
+    assert first.computed == 0
+    whole = DistanceMaps(free)
+    whole.to(goal)
+    assert path == whole.path(start, goal)
+    assert length == whole.distance(start, goal)
+    first.path(start, goal)
+    assert first.computed == 1

@@ -35,9 +35,9 @@ def moves(free: np.ndarray) -> np.ndarray:
 
 @cache
 def _compiled():
-    """(:func:`_bfs`, :func:`_walk`) compiled by numba (imported on the first BFS)."""
+    """(:func:`_bfs`, :func:`_walk`, :func:`_bfs_until`, :func:`_meet`) compiled by numba (imported on first use)."""
     from numba import njit
-    return njit(cache=True, nogil=True)(_bfs), njit(cache=True, nogil=True)(_walk)
+    return tuple(njit(cache=True, nogil=True)(f) for f in (_bfs, _walk, _bfs_until, _meet))
 
 
 def _bfs(moves, width, goal, parent, dist):  # pragma: no cover  (compiled)
@@ -81,6 +81,58 @@ def _walk(parent, start, goal):  # pragma: no cover  (compiled)
     return out
 
 
+def _bfs_until(moves, width, goal, start):  # pragma: no cover  (compiled)
+    """:func:`_bfs`'s tree from *goal*, stopped when it reaches *start*: up to *start* the whole search's (the same
+    order), so the walk from *start* is the same."""
+    parent = np.full(moves.size, NO_PARENT, np.int32)
+    parent[goal] = goal
+    queue = np.empty(moves.size, np.int64)
+    queue[0] = goal
+    head, tail = 0, 1
+    while head < tail and parent[start] == NO_PARENT:
+        i = queue[head]
+        head += 1
+        m = moves[i]
+        for bit, j in ((1, i - width), (2, i - 1), (4, i + 1), (8, i + width)):
+            if m & bit and parent[j] == NO_PARENT:
+                parent[j] = i
+                queue[tail] = j
+                tail += 1
+    parent[goal] = NO_PARENT
+    return parent
+
+
+def _meet(moves, width, start, goal):  # pragma: no cover  (compiled)
+    """Shortest length start..goal (-1: none) by breadth-first searches from both ends, a level of the smaller
+    frontier at a time; the first level on which they meet holds the shortest."""
+    if start == goal:
+        return 0
+    n = moves.size
+    dist = (np.full(n, -1, np.int32), np.full(n, -1, np.int32))
+    queue = (np.empty(n, np.int64), np.empty(n, np.int64))
+    dist[0][start], dist[1][goal] = 0, 0
+    queue[0][0], queue[1][0] = start, goal
+    head, tail = [0, 0], [1, 1]
+    while head[0] < tail[0] and head[1] < tail[1]:
+        side = 0 if tail[0] - head[0] <= tail[1] - head[1] else 1
+        mine, other, q = dist[side], dist[1 - side], queue[side]
+        best, end = -1, tail[side]
+        while head[side] < end:
+            i = q[head[side]]
+            head[side] += 1
+            m = moves[i]
+            for bit, j in ((1, i - width), (2, i - 1), (4, i + 1), (8, i + width)):
+                if m & bit and mine[j] < 0:
+                    mine[j] = mine[i] + 1
+                    if other[j] >= 0 and (best < 0 or mine[j] + other[j] < best):
+                        best = mine[j] + other[j]
+                    q[tail[side]] = j
+                    tail[side] += 1
+        if best >= 0:
+            return best
+    return -1
+
+
 @lru_cache(maxsize=8)
 def cell_table(width: int, height: int) -> tuple[Cell, ...]:
     """Grid index (y * width + x) -> (x, y), one table per grid shape, shared by every DistanceMaps of it."""
@@ -91,7 +143,10 @@ class DistanceMaps:
     """Exact BFS shortest-path trees and distance maps to goal cells, kept per goal (LRU).
 
     A goal's tree gives the next cell towards it from every cell, so a path is
-    a walk up the tree; its distance map comes from the same BFS. The cache
+    a walk up the tree; its distance map comes from the same BFS. A goal asked
+    for the first time by :meth:`path` or :meth:`distance` is answered without
+    a whole tree (a search stopped at the start, the same walk; a search from
+    both ends): only a goal asked for again is worth its tree. The cache
     holds at most *budget_mb* of trees and maps (about 6 bytes per grid cell
     and goal on grids under 32,768 cells, 8 above).
     """
@@ -104,6 +159,7 @@ class DistanceMaps:
         self.max_maps = max(64, int(budget_mb * 2**20 / per_goal))
         self._moves = moves(free)
         self._trees: OrderedDict[Cell, tuple] = OrderedDict()
+        self._seen: OrderedDict[Cell, None] = OrderedDict()  # goals asked for once, not yet given a tree
         self.computed = 0
         self._cell = cell_table(self.width, self.height)
 
@@ -137,11 +193,35 @@ class DistanceMaps:
 
     def distance(self, start: Cell, goal: Cell) -> int:
         """Shortest 4-connected length from *start* to *goal*, or -1."""
-        return int(self.to(goal)[start[1], start[0]])
+        first = self._first_time(goal)
+        if first is None:
+            return int(self.to(goal)[start[1], start[0]])
+        return int(_compiled()[3](self._moves, self.width, self._index(start), first)) if first >= 0 else -1
 
     def path(self, start: Cell, goal: Cell) -> list[Cell] | None:
         """A shortest path start..goal (both included), walked up the goal's tree."""
-        parent = self._tree(goal)[0]
-        w = self.width
-        walk = _compiled()[1](parent, start[1] * w + start[0], goal[1] * w + goal[0])
+        first, i, end = self._first_time(goal), self._index(start), self._index(goal)
+        if first is None:
+            parent = self._tree(goal)[0]
+        elif first >= 0:
+            parent = _compiled()[2](self._moves, self.width, first, i)
+        else:
+            return [start] if i == end else None
+        walk = _compiled()[1](parent, i, end)
         return list(map(self._cell.__getitem__, walk.tolist())) if len(walk) else None
+
+    def _index(self, cell: Cell) -> int:
+        return cell[1] * self.width + cell[0]
+
+    def _first_time(self, goal: Cell) -> int | None:
+        """None if *goal* has (or now gets) a tree; else its cell index (-1: off the grid or blocked), noted as seen."""
+        if goal in self._trees:
+            return None
+        if goal in self._seen:
+            del self._seen[goal]
+            return None
+        self._seen[goal] = None
+        if len(self._seen) > 4 * self.max_maps:
+            self._seen.popitem(last=False)
+        x, y = goal
+        return self._index(goal) if 0 <= x < self.width and 0 <= y < self.height and self.free[y, x] else -1
