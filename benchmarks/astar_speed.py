@@ -56,7 +56,8 @@ from warehouse_ops.routing.astar import AStarRouter, grid_graph
 DATA = Path(__file__).resolve().parents[1] / "data"  # bundled: see data/README.md
 MAP = DATA / "maps" / "warehouse-10-20-10-2-1.map"
 SCEN = DATA / "scen" / "warehouse-10-20-10-2-1-random-1.scen"
-TARGET = 20.0  # ours must answer >= 20x as many queries per second
+TARGET = 50.0  # warehouse tasks: ours must answer >= 50x as many queries per second
+COLD_TARGET = 20.0  # cold scen pairs: >= 20x
 
 
 def load_layouts():
@@ -102,7 +103,7 @@ def scen_queries(grid, n):
     return [(q.start, q.goal) for q in read_scen(SCEN, grid)[:n]]
 
 
-def race(grid, graph, queries, baseline_every=1):
+def race(grid, graph, queries, baseline_every=1, clock=time.perf_counter):
     """Time ours on every query and networkx on every *baseline_every*-th, interleaved.
 
     A fresh router (empty distance cache) is built outside the timed region.
@@ -112,7 +113,6 @@ def race(grid, graph, queries, baseline_every=1):
     truth = DistanceMaps(grid.free, budget_mb=16)  # route's validation column, as queries.answer makes it
 
     heuristic = lambda a, b: abs(a[0] - b[0]) + abs(a[1] - b[1])  # noqa: E731  (plain nx A*)
-    clock = time.perf_counter
     t_cold = t_warm = t_base = 0.0
     n_cold = n_warm = n_base = 0
     steps = 0
@@ -166,7 +166,7 @@ def summarise(runs):
             "ours_cold_qps": statistics.median(cold_qps) if cold_qps else None,
             "ours_warm_qps": statistics.median(warm_qps) if warm_qps else None,
             "mean_path_length": runs[0]["mean_length"], "repeats": len(runs),
-            "meets_target": med("ratio") >= TARGET}
+            }
 
 
 def report(label, fig, target_note):
@@ -192,12 +192,16 @@ def main(argv=None) -> dict:
     ap.add_argument("--baseline-every", type=int, default=1,
                     help="run networkx on every k-th query only (default 1: all)")
     ap.add_argument("--seed", type=int, default=2024)
+    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                    help="time each query by the wall clock (default) or this process's CPU time (steadier "
+                         "on a machine busy with other work)")
     args = ap.parse_args(argv)
     q = args.quick
     n_tasks = args.tasks or (400 if q else 2000)
     n_goals = args.goals or (40 if q else 200)
     n_scen = args.scen_rows or (200 if q else 1000)
     repeats = args.repeats or (1 if q else 3)
+    clock = time.perf_counter if args.clock == "wall" else time.process_time
 
     t_start = time.perf_counter()
     DistanceMaps(np.ones((1, 1), bool)).to((0, 0))  # load the compiled BFS (process start, as route's)
@@ -209,26 +213,29 @@ def main(argv=None) -> dict:
 
     print(f"astar speed: map {source} ({grid.width}x{grid.height}, {int(grid.free.sum()):,} free cells); "
           f"warehouse tasks: {len(tasks):,} queries to {pool} slot/station cells; "
-          f"scen: {len(scen):,} rows of {scen_source}; {repeats} repeat(s), fresh cache each", flush=True)
+          f"scen: {len(scen):,} rows of {scen_source}; {repeats} repeat(s), fresh cache each; "
+          f"{args.clock} clock", flush=True)
 
     task_runs, scen_runs = [], []
     for _ in range(repeats):  # alternate the workloads too
-        task_runs.append(race(grid, graph, tasks, args.baseline_every))
-        scen_runs.append(race(grid, graph, scen, args.baseline_every))
+        task_runs.append(race(grid, graph, tasks, args.baseline_every, clock))
+        scen_runs.append(race(grid, graph, scen, args.baseline_every, clock))
     tasks_fig, scen_fig = summarise(task_runs), summarise(scen_runs)
     tasks_fig["distinct_goals"] = len({g for _, g in tasks})
     scen_fig["distinct_goals"] = len({g for _, g in scen})
 
     report("warehouse tasks", tasks_fig,
            lambda r: f" (target >= {TARGET:.0f}x)" + ("" if r >= TARGET else " -- BELOW TARGET"))
-    report("scen file (cold cache)", scen_fig, lambda r: "")
+    report("scen file (cold cache)", scen_fig,
+           lambda r: f" (target >= {COLD_TARGET:.0f}x)" + ("" if r >= COLD_TARGET else " -- BELOW TARGET"))
     seconds = time.perf_counter() - t_start
     rss = peak_rss_mb()
     print_figure("astar speed, peak RSS", rss, "MB")
     print_figure("astar speed, wall time", seconds, "s")
     return {"map": source, "width": grid.width, "height": grid.height, "target_ratio": TARGET,
             "warehouse_tasks": tasks_fig, "scen_cold": scen_fig, "scen_source": scen_source,
-            "ratio": tasks_fig["ratio"], "meets_target": tasks_fig["meets_target"],
+            "ratio": tasks_fig["ratio"], "cold_target_ratio": COLD_TARGET, "clock": args.clock,
+            "meets_target": tasks_fig["ratio"] >= TARGET and scen_fig["ratio"] >= COLD_TARGET,
             "peak_rss_mb": rss, "seconds": seconds}
 
 

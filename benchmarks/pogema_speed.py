@@ -132,11 +132,14 @@ def race(python: Path, map_name: str, args, duration: float, steps: int, rounds:
     whole = [p["ours"]["moves_per_s"] / p["pogema"]["steps_per_s"] for p in pairs]
     fig = {"map": map_name, "width": width, "height": height, "rounds": rounds, "pairs": pairs,
            "ratio_whole_to_steps": med(whole), "ratios_whole_to_steps": whole,
+           "ratio_cpu_whole_to_steps": med(p["ours"]["cpu_moves_per_s"] / p["pogema"]["steps_per_cpu_s"]
+                                           for p in pairs),
            "ratio_kernel_to_moves": med(p["ours"]["run_moves_per_s"] / p["pogema"]["moves_per_s"] for p in pairs),
            "ours_moves_per_s": med(p["ours"]["moves_per_s"] for p in pairs),
            "ours_cpu_moves_per_s": med(p["ours"]["cpu_moves_per_s"] for p in pairs),
            "ours_run_moves_per_s": med(p["ours"]["run_moves_per_s"] for p in pairs),
            "pogema_steps_per_s": med(p["pogema"]["steps_per_s"] for p in pairs),
+           "pogema_steps_per_cpu_s": med(p["pogema"]["steps_per_cpu_s"] for p in pairs),
            "pogema_moves_per_s": med(p["pogema"]["moves_per_s"] for p in pairs),
            "pogema_version": pairs[0]["pogema"]["pogema_version"]}
     fig["meets_target"] = fig["ratio_whole_to_steps"] >= TARGET
@@ -152,6 +155,9 @@ def report(fig: dict) -> None:
                  f"ours {fmt(fig['ours_moves_per_s'])} robot moves/s (whole simulate(), "
                  f"{fmt(fig['ours_cpu_moves_per_s'])} per CPU s), pogema {fig['pogema_version']} "
                  f"{fmt(fig['pogema_steps_per_s'])} agent steps/s in env.step; target >= {TARGET:.1f}{verdict}{spread}")
+    print_figure(f"simulation vs pogema, {fig['map']}, per CPU second, whole run / pogema agent steps",
+                 f"ratio {fig['ratio_cpu_whole_to_steps']:.2f}", "",
+                 f"ours {fmt(fig['ours_cpu_moves_per_s'])}, pogema {fmt(fig['pogema_steps_per_cpu_s'])} per CPU s")
     print_figure(f"simulation vs pogema, {fig['map']}, kernel run alone / pogema moves",
                  f"ratio {fig['ratio_kernel_to_moves']:.2f}", "",
                  f"ours {fmt(fig['ours_run_moves_per_s'])} robot moves/s, pogema {fmt(fig['pogema_moves_per_s'])} "

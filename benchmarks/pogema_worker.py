@@ -10,7 +10,8 @@ that reaches its target gets a new one), so agents keep moving for the whole
 run. Every step gives each agent a uniformly random action out of pogema's
 five (wait, up, down, left, right), drawn from a seeded numpy Generator.
 
-Timing: only the ``env.step`` calls are timed (``step_s``); drawing the actions
+Timing: only the ``env.step`` calls are timed (``step_s``; ``step_cpu_s`` their
+CPU time, steadier on a machine busy with other work); drawing the actions
 and reading positions for the move count (``env.grid.get_agents_xy()``, which
 deep-copies them) happen outside the timed region. ``wall_s`` is the whole
 stepping loop, bookkeeping included; ``reset_s`` the environment creation and
@@ -56,16 +57,17 @@ def main(argv=None) -> dict:
 
     rng = np.random.default_rng(args.seed)
     n = args.agents
-    step_s = 0.0
+    step_s = step_cpu_s = 0.0
     moves = 0
     truncated_at = None
     before = grid.get_agents_xy()
     t_loop = clock()
     for i in range(args.steps):
         actions = rng.integers(0, 5, size=n).tolist()
-        t0 = clock()
+        t0, c0 = clock(), time.process_time()
         _, _, terminated, truncated, _ = env.step(actions)
         step_s += clock() - t0
+        step_cpu_s += time.process_time() - c0
         grid = env.unwrapped.grid  # the same object unless the env reset itself
         after = grid.get_agents_xy()
         moves += sum(a != b for a, b in zip(after, before))
@@ -82,8 +84,9 @@ def main(argv=None) -> dict:
         "map_rows": len(rows), "map_cols": max(len(r) for r in rows),
         "free_cells": sum(r.count(".") for r in rows),
         "agent_steps": agent_steps, "moves": moves,
-        "step_s": step_s, "wall_s": wall_s, "reset_s": reset_s,
+        "step_s": step_s, "step_cpu_s": step_cpu_s, "wall_s": wall_s, "reset_s": reset_s,
         "steps_per_s": agent_steps / step_s, "moves_per_s": moves / step_s,
+        "steps_per_cpu_s": agent_steps / step_cpu_s,
         "env_steps_per_s": args.steps / step_s, "episode_ended_at": truncated_at,
     }
     print(json.dumps(out), flush=True)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections import OrderedDict
 from functools import cache, lru_cache
+from operator import itemgetter
 
 import numpy as np
 
@@ -207,8 +208,10 @@ class DistanceMaps:
             parent = _compiled()[2](self._moves, self.width, first, i)
         else:
             return [start] if i == end else None
-        walk = _compiled()[1](parent, i, end)
-        return list(map(self._cell.__getitem__, walk.tolist())) if len(walk) else None
+        walk = _compiled()[1](parent, i, end).tolist()
+        if len(walk) < 2:
+            return [start] if walk else None
+        return list(itemgetter(*walk)(self._cell))
 
     def _index(self, cell: Cell) -> int:
         return cell[1] * self.width + cell[0]

@@ -28,10 +28,11 @@ class Storage:
         self.reserved_in = np.zeros(n, dtype=np.int64)
         self.access_x = np.array([s.access[0] for s in self.slots], dtype=np.int64)
         self.access_y = np.array([s.access[1] for s in self.slots], dtype=np.int64)
-        self._by_map: dict[int, tuple[np.ndarray, list[int]]] = {}
+        self._by_map: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self.contents: list[dict[str, int]] = [dict() for _ in range(n)]
         self.reserved_out: list[dict[str, int]] = [defaultdict(int) for _ in range(n)]
         self.holding: dict[str, set[int]] = defaultdict(set)
+        self._left: dict[str, dict[int, int]] = defaultdict(dict)  # sku -> slot -> units not promised, if any
 
     def free_space(self) -> np.ndarray:
         """Units each slot can still take (capacity - fill - reserved)."""
@@ -63,44 +64,50 @@ class Storage:
     def choose_pick(self, sku: str, qty: int, dmap: np.ndarray) -> tuple[int, int] | None:
         """Slot to pick *sku* from and how many: the nearest (by *dmap*) that has *qty*, else the fullest.
 
-        Ties go to the lower slot index; a slot *dmap* cannot reach comes last.
+        Ties go to the lower slot index; a slot *dmap* cannot reach comes last. The candidates are read as
+        arrays (a popular SKU lies in thousands of slots on a large floor).
         """
-        contents, reserved, distance = self.contents, self.reserved_out, self._slot_distances(dmap)
-        nearest = fullest = None  # (distance, index) of the best with enough; (-units, index) of the fullest
-        for i in self.holding.get(sku, ()):
-            left = contents[i].get(sku, 0) - reserved[i].get(sku, 0)
-            if left <= 0:
-                continue
-            if left >= qty:
-                d = distance[i]
-                key = (d if d >= 0 else UNREACHABLE_LAST, i)
-                if nearest is None or key < nearest:
-                    nearest = key
-            elif nearest is None and (fullest is None or (-left, i) < fullest):
-                fullest = (-left, i)
-        if nearest is not None:
-            return nearest[1], qty
-        if fullest is not None:
-            return fullest[1], -fullest[0]
-        return None
+        candidates = self._left.get(sku)
+        if not candidates:
+            return None
+        n = len(candidates)
+        slots = np.fromiter(candidates.keys(), dtype=np.int64, count=n)
+        left = np.fromiter(candidates.values(), dtype=np.int64, count=n)
+        enough = left >= qty
+        if enough.any():
+            slots = slots[enough]
+            d = self._slot_distances(dmap)[slots]
+            key = np.where(d >= 0, d, UNREACHABLE_LAST)
+            return int(slots[key == key.min()].min()), qty
+        most = left.max()
+        return int(slots[left == most].min()), int(most)
 
-    def _slot_distances(self, dmap: np.ndarray) -> list[int]:
-        """Every slot's distance on *dmap* as a list (read per candidate), kept for the last few read-only maps."""
+    def _slot_distances(self, dmap: np.ndarray) -> np.ndarray:
+        """Every slot's distance on *dmap*, kept for the last few read-only maps."""
         hit = self._by_map.get(id(dmap))
         if hit is not None and hit[0] is dmap:
             return hit[1]
-        dist = self.distances_from(dmap).tolist()
+        dist = self.distances_from(dmap).astype(np.int64)
         if not dmap.flags.writeable:  # a map that may change is read afresh each time
             if len(self._by_map) >= MAPS_KEPT:
                 del self._by_map[next(iter(self._by_map))]
             self._by_map[id(dmap)] = (dmap, dist)  # the map is held, so its id is not reused
         return dist
 
+    def _note_left(self, i: int, sku: str) -> None:
+        """Record the units of *sku* in slot *i* not yet promised (only slots with some are candidates)."""
+        left = self.contents[i].get(sku, 0) - self.reserved_out[i].get(sku, 0)
+        if left > 0:
+            self._left[sku][i] = left
+        else:
+            self._left[sku].pop(i, None)
+
     def reserve_pick(self, i: int, sku: str, qty: int) -> None:
         """Promise *qty* units of *sku* in slot *i* to a pick."""
         if qty > self.available(i, sku):
             raise ValueError(f"slot {self.slots[i].id} has no {qty} of {sku} to promise")
         self.reserved_out[i][sku] += qty
+        self._note_left(i, sku)
 
     def pick(self, i: int, sku: str, qty: int) -> None:
         """Take reserved units out of slot *i*."""
@@ -112,6 +119,7 @@ class Storage:
             del self.contents[i][sku]
             self.holding[sku].discard(i)
         self.fill[i] -= qty
+        self._note_left(i, sku)
 
     def _add(self, i: int, sku: str, qty: int) -> None:
         if self.fill[i] + qty > self.capacity[i]:
@@ -119,6 +127,7 @@ class Storage:
         self.contents[i][sku] = self.contents[i].get(sku, 0) + qty
         self.fill[i] += qty
         self.holding[sku].add(i)
+        self._note_left(i, sku)
 
     def access(self, i: int) -> Cell:
         return self.slots[i].access
