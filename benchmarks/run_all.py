@@ -34,7 +34,7 @@ BENCHMARKS = (
     ("make demo: from a clean policy cache, training included; does its bottom line separate?", "demo_time.py"),
 )
 # benchmarks with a longer pass: --full (make bench FULL=1) reaches only these
-FULL = {"lifelong.py", "scale_curve.py"}
+FULL = {"lifelong.py", "scale_curve.py", "pibt_scale.py"}
 
 
 def main(argv: list[str] | None = None) -> int:
