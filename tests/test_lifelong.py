@@ -4,6 +4,7 @@ from __future__ import annotations
 import csv
 import importlib.util
 import json
+from itertools import islice
 from pathlib import Path
 
 import pytest
@@ -11,7 +12,9 @@ from helpers import inline_scenario
 
 from warehouse_ops.errors import InputError
 from warehouse_ops.invariants import check_log
-from warehouse_ops.lifelong import rack_faces
+import warehouse_ops.lifelong as lifelong_mod
+from warehouse_ops.catalogue import ROUTING
+from warehouse_ops.lifelong import PogemaTask, rack_faces
 from warehouse_ops.simulation import build_layout, simulate
 
 LAYOUT = """\
@@ -23,6 +26,7 @@ LAYOUT = """\
 #.........#
 ###########
 """
+ROUTINGS_HERE = ["astar", "astar-reserve"] + (["pibt"] if "pibt" in ROUTING else [])
 # the events of the order machinery: none may appear in lifelong mode
 ORDER_EVENTS = {"order_arrived", "order_completed", "task_assigned", "pick", "drop", "receive", "handover",
                 "task_done", "stockout", "putaway_rejected"}
@@ -170,15 +174,17 @@ def test_published_means_from_records(bench, tmp_path):
     (tmp_path / "Zed.json").write_text(json.dumps(recs))
     (tmp_path / "RHCR.json").write_text(json.dumps([{**recs[0], "algorithm": "RHCR"}]))
     means = bench.published_means(tmp_path)
-    assert means["Zed"][32] == {"throughput": 1.5, "runtime": 3.0, "seeds": 2}
+    assert means["Zed"][32] == {"throughput": 1.5, "runtime": 3.0, "seeds": 2,
+                                "half_width": pytest.approx(12.706205 * 0.5)}  # t(0.975, 1) * std / sqrt(2)
     assert means["Zed"][64]["throughput"] == 3.0 and means["RHCR"][32]["seeds"] == 1
     table = bench.render_table({}, means, [32, 64])
     lines = table.splitlines()
-    assert lines[0].startswith("| algorithm |") and "runtime s/episode at 64" in lines[0]
+    assert lines[0].startswith("| algorithm | who plans, what it knows |") and "runtime s/episode at 64" in lines[0]
     names = [ln.split("|")[1].strip() for ln in lines[2:]]
     assert names == ["RHCR", "Zed", "pogema BatchAStarAgent"]
-    assert lines[3].split("|")[4:7] == [" 1.50 ", " 3.00 ", " 1.0 "]
-    assert lines[2].split("|")[5].strip() == ""  # RHCR has no 64-agent record: blank, not zero
+    assert "future goals" in lines[2].split("|")[2] and "MARL" in lines[3].split("|")[2]
+    assert lines[3].split("|")[5:8] == [" 1.50 ± 6.35 ", " 3.00 ", " 1.0 "]  # one record: no interval
+    assert lines[2].split("|")[6].strip() == ""  # RHCR has no 64-agent record: blank, not zero
     (tmp_path / "bad.json").write_text(json.dumps([{"algorithm": "X", "metrics": {}}]))
     with pytest.raises(ValueError, match="bad.json: record 0"):
         bench.published_means(tmp_path)
@@ -216,3 +222,93 @@ def test_wfi_warehouse_32_agents(bench, lifelong_dir):
     assert check_log(df, layout.free) == []
     throughput = result.kpis["goals_reached"] / 64
     assert throughput > 0.5, throughput
+
+
+# --- POGEMA's generator and goal counting -------------------------------------------------------
+
+POGEMA_FIXTURE = Path(__file__).resolve().parent / "data" / "pogema_lifelong.json"
+CORRIDOR = """\
+#########
+#.......#
+#P#######
+"""
+
+
+def wfi_cells(lifelong_dir) -> dict[str, list[tuple[int, int]]]:
+    with (lifelong_dir / "wfi_warehouse_cells.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    return {k: [(int(r["x"]), int(r["y"])) for r in rows if r["kind"] == k] for k in ("start", "goal")}
+
+
+def test_pogema_generator_reproduces_pogemas_starts_and_goals(lifelong_dir):
+    """Starts and every goal pogema 1.4.0 gave its agents in 256-step episodes (tests/data/pogema_lifelong.json,
+    recorded by benchmarks/pogema_lifelong_fixture.py from pogema's own environment: Apache-2.0)."""
+    fixture = json.loads(POGEMA_FIXTURE.read_text())
+    cells = wfi_cells(lifelong_dir)
+    assert len(fixture["runs"]) == 8
+    for run in fixture["runs"]:
+        task = PogemaTask(cells["start"], cells["goal"], run["agents"], run["seed"])
+        assert task.starts == [(c, r) for r, c in run["starts"]], run["seed"]
+        for i, goals in enumerate(run["goals"]):
+            assert list(islice(task.goals(i), len(goals))) == [(c, r) for r, c in goals], (run["seed"], i)
+
+
+def test_pogema_generator_keeps_pogemas_offset_check(tmp_path):
+    """pogema redraws a goal equal to the agent's cell shifted by its border (5, 5), not the cell itself:
+    with goals (0, 0) and (5, 5), a robot at (0, 0) is sent to (0, 0) again, for ever."""
+    seqs = [list(islice(PogemaTask([(0, 0)], [(0, 0), (5, 5)], 1, seed).goals(0), 30)) for seed in range(10)]
+    assert all(b == (0, 0) for seq in seqs for a, b in zip(seq, seq[1:]) if a == (0, 0))
+    assert sum((0, 0) in seq for seq in seqs) == 10 and sum(seq[0] == (5, 5) for seq in seqs) > 0
+    p = write_cells(tmp_path / "cells.csv", ["start,1,1", "goal,4,1", "goal,6,1"])
+    with pytest.raises(InputError, match="a start and a goal cell per robot: 1 start and 2 goal cells for 2"):
+        simulate(inline_scenario(CORRIDOR, robots={"count": 2}, orders={"mode": "lifelong", "lifelong": {
+            "cells": str(p), "generator": "pogema"}}, duration_s=5), progress=False)
+
+
+@pytest.mark.parametrize("routing", ["astar", "astar-reserve"])
+def test_the_run_follows_pogemas_task(routing, lifelong_dir):
+    """generator: pogema puts robot i on agent i's start and sends it to agent i's goals, in order."""
+    fixture = json.loads(POGEMA_FIXTURE.read_text())
+    run = next(r for r in fixture["runs"] if r["agents"] == 32 and r["seed"] == 1)
+    sc = inline_scenario_from_map(lifelong_dir, routing, seed=1)
+    df = simulate(sc, progress=False).events()
+    spawn = {a: (x, y) for a, x, y, _ in robot_rows(df, "spawn")}
+    assert [spawn[f"robot-{i}"] for i in range(32)] == [(c, r) for r, c in run["starts"]]
+    task = PogemaTask(*wfi_cells(lifelong_dir).values(), 32, 1)
+    reached: dict[str, list] = {}
+    for a, x, y, _ in robot_rows(df, "goal_reached"):
+        reached.setdefault(a, []).append((x, y))
+    assert sum(map(len, reached.values())) > 20
+    for a, cells in reached.items():
+        assert cells == list(islice(task.goals(int(a.split("-")[1])), len(cells))), a
+
+
+def inline_scenario_from_map(lifelong_dir, routing: str, seed: int, robots: int = 32, duration: float = 40):
+    from warehouse_ops.scenario import scenario_from_dict
+    return scenario_from_dict({
+        "name": "pogema-task", "seed": seed, "duration_s": duration,
+        "orders": {"mode": "lifelong", "lifelong": {"cells": str(lifelong_dir / "wfi_warehouse_cells.csv"),
+                                                    "generator": "pogema"}},
+        "robots": {"count": robots, "speed": 1.0, "patience_s": 1.0}, "policies": {"routing": routing},
+        "layout": {"map": str(lifelong_dir / "wfi_warehouse.map")}})
+
+
+@pytest.mark.parametrize("routing", ROUTINGS_HERE)
+def test_a_goal_counts_on_the_step_it_is_entered_and_the_next_starts_at_once(routing, monkeypatch, tmp_path):
+    """POGEMA's count: a goal on the way counts as the robot passes it (no stop), on the step it enters it;
+    a goal equal to the robot's cell counts after one step's wait, as a POGEMA agent that stays."""
+    monkeypatch.setattr(lifelong_mod, "random_goals", lambda robot, goals: iter([(3, 1), (6, 1), (6, 1), (1, 1)]))
+    p = write_cells(tmp_path / "cells.csv", ["start,1,1", "goal,4,1", "goal,6,1"])
+    sc = inline_scenario(CORRIDOR, robots={"count": 1, "speed": 1.0}, orders={"mode": "lifelong", "lifelong": {
+        "cells": str(p)}}, duration_s=30, policies={"routing": routing})
+    df = simulate(sc, progress=False).events()
+    assert [(x, y, t) for _, x, y, t in robot_rows(df, "goal_reached")] == [
+        (3, 1, 2.0), (6, 1, 5.0), (6, 1, 6.0), (1, 1, 11.0)]
+
+
+def test_the_benchmark_counts_goals_of_steps_1_to_256(bench):
+    import pandas as pd
+    df = pd.DataFrame({"event": ["goal_reached", "move", "goal_reached", "goal_reached"], "t": [1.0, 2.0, 256.0, 256.5]})
+    assert bench.goals_counted(df) == 2
+    sc = bench.scenario(32, "astar", 3)
+    assert sc.orders.lifelong.generator == "pogema" and sc.duration_s > bench.STEPS

@@ -395,6 +395,11 @@ class LifelongConfig(Strict):
     """Lifelong capacity mode (MAPF benchmarks): every robot always has a goal."""
     cells: str | None = Field(None, description="CSV kind,x,y of 'start' and 'goal' cells, relative to the scenario "
                               "file (default: starts = robot homes, goals = free cells beside racks)")
+    generator: Literal["random", "pogema"] = Field(
+        "random", description="how starts and goals are drawn: random (starts from the run's placement stream, "
+        "each goal from the robot's own stream, never the cell it stands on) or pogema (POGEMA's lifelong "
+        "generator from the run's seed: robot i starts where POGEMA's agent i starts and chases its goals in "
+        "order; see docs/simulation.md)")
 
 
 class OrdersConfig(Strict):

@@ -15,7 +15,7 @@ from .energy import Chargers, LoadWatch, MeteredTraffic
 from .errors import InputError
 from .eventlog import EventLog
 from .layout import Cell, Layout
-from .lifelong import chase_goals, choose_starts, lifelong_cells
+from .lifelong import LifelongGoals, chase_goals
 from .orders import STREAMS as ORDER_STREAMS
 from .orders import Order, OrderSource, SkuCatalogue
 from .placement import NoRoom, home_cells, queue_cells
@@ -83,12 +83,12 @@ class World:
         for s in layout.stations:
             self.station_cells[s.id].items.extend(s.cells)
         n = scenario.robots.count
-        self.goals: list[Cell] = []
+        self.goals: LifelongGoals | None = None
         try:
             if scenario.orders.mode == "lifelong":
-                cells = lifelong_cells(scenario, layout, lambda: home_cells(layout, self.distances, n))
-                self.goals = cells["goal"]
-                self.homes = choose_starts(cells["start"], n, self.rng["placement"])
+                self.goals = LifelongGoals(scenario, layout, lambda: home_cells(layout, self.distances, n), n,
+                                           self.rng["placement"])
+                self.homes = self.goals.starts
             else:
                 self.homes = home_cells(layout, self.distances, n)
         except NoRoom as err:
@@ -123,7 +123,7 @@ class World:
                 self.batteries[robot.name] = robot.battery
             self.traffic.place(robot.name, home)
             self.router.placed(robot)
-            self.env.process(chase_goals(robot, self.goals) if self.goals else robot.run())
+            self.env.process(chase_goals(robot, self.goals.of(i, robot)) if self.goals else robot.run())
         self.start_humans(set(homes))
         fleet = self.router.drive_fleet(self)
         if fleet is not None:
