@@ -33,11 +33,12 @@ browser:
 	  then apt-get update && apt-get install -y chromium chromium-driver; fi
 
 # pogema 1.4 pins old gymnasium/numpy: it gets a venv of its own, made once (for benchmarks/pogema_speed.py).
-# make bench QUICK=1: every benchmark in a short pass (--quick).
+# make bench QUICK=1: every benchmark in a short pass (--quick); make bench FULL=1: the benchmarks that have
+# a longer, published-protocol pass run it (--full: the lifelong table over POGEMA's 128 seeds).
 bench: $(STAMP)
 	test -f .venv-pogema/.installed || { test -x .venv-pogema/bin/python || $(PY) -m venv .venv-pogema; \
 	  .venv-pogema/bin/python -m pip install -q pogema==1.4.0 && touch .venv-pogema/.installed; }
-	$(BIN)/python benchmarks/run_all.py $(if $(QUICK),--quick)
+	$(BIN)/python benchmarks/run_all.py $(if $(QUICK),--quick) $(if $(FULL),--full)
 
 # The documentation site, offline, into site/ (docs/hooks/reference.py generates its reference tables).
 # NO_MKDOCS_2_WARNING: Material prints a notice about MkDocs 2 on every build otherwise.

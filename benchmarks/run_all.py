@@ -24,18 +24,23 @@ BENCHMARKS = (
     ("routing on a tight floor: astar-reserve vs astar, common random numbers", "reserve_vs_astar.py"),
     ("slotting: decision time per slot choice; maxspace-q vs emptiest, common random numbers",
      "slotting_speed.py"),
-    ("lifelong MAPF: wfi_warehouse vs published POGEMA results", "lifelong.py"),
+    ("lifelong MAPF: wfi_warehouse vs published POGEMA results, POGEMA's starts and goals", "lifelong.py"),
     ("sweep: medium.yaml over robot counts, serial vs Ray with 2 workers", "sweep_speed.py"),
     ("make demo: from a clean policy cache, training included; does its bottom line separate?", "demo_time.py"),
 )
+# benchmarks with a longer pass: --full (make bench FULL=1) reaches only these
+FULL = {"lifelong.py"}
 
 
 def main(argv: list[str] | None = None) -> int:
-    quick = ["--quick"] if argv and "--quick" in argv else []
+    argv = argv or []
+    quick = ["--quick"] if "--quick" in argv else []
+    full = "--full" in argv
     failed = []
     for title, script in BENCHMARKS:
         print(f"== {title} ==", flush=True)
-        if subprocess.run([sys.executable, str(HERE / script), *quick]).returncode:
+        extra = ["--full"] if full and script in FULL else []
+        if subprocess.run([sys.executable, str(HERE / script), *quick, *extra]).returncode:
             failed.append(script)
     if failed:
         print(f"benchmarks that failed: {', '.join(failed)}", flush=True)
