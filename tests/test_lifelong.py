@@ -312,3 +312,12 @@ def test_the_benchmark_counts_goals_of_steps_1_to_256(bench):
     assert bench.goals_counted(df) == 2
     sc = bench.scenario(32, "astar", 3)
     assert sc.orders.lifelong.generator == "pogema" and sc.duration_s > bench.STEPS
+
+
+def test_the_benchmark_takes_pibt_once_it_is_registered(monkeypatch):
+    monkeypatch.setitem(ROUTING.classes, "pibt", object)
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "lifelong.py"
+    spec = importlib.util.spec_from_file_location("bench_lifelong_pibt", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    assert mod.ROUTINGS[-1] == "pibt" and "pibt" in mod.LABELS
