@@ -29,7 +29,7 @@ BENCHMARKS = (
     ("routing on a tight floor: astar-reserve vs astar, common random numbers", "reserve_vs_astar.py"),
     ("slotting: decision time per slot choice; maxspace-q vs emptiest, common random numbers",
      "slotting_speed.py"),
-    ("lifelong MAPF: wfi_warehouse vs published POGEMA results", "lifelong.py"),
+    ("lifelong MAPF: wfi_warehouse vs published POGEMA results, POGEMA's starts and goals", "lifelong.py"),
     ("sweep: medium.yaml over robot counts, serial vs Ray with 2 workers", "sweep_speed.py"),
     ("make demo: from a clean policy cache, training included; does its bottom line separate?", "demo_time.py"),
 )
