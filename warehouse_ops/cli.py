@@ -74,6 +74,22 @@ def build_parser() -> argparse.ArgumentParser:
     route.add_argument("--out", help="CSV of results (default: stdout)")
     route.add_argument("--paths", metavar="JSONL", help="write each path as a JSON line")
 
+    lorr = sub.add_parser("lorr", help="run a League of Robot Runners 2023 problem and write its output JSON "
+                          "(lorr.json), or check an output: lorr validate OUTPUT.json --problem PROBLEM.json")
+    lorr.add_argument("problem", metavar="PROBLEM.json|validate", help="the LoRR problem JSON to run, or validate")
+    lorr.add_argument("output", nargs="?", metavar="OUTPUT.json", help="with validate: the output to check (or a "
+                      "zip holding it)")
+    lorr.add_argument("--problem", dest="problem_file", metavar="PROBLEM.json", help="with validate: its problem")
+    lorr.add_argument("--steps", type=int, metavar="N", help="timesteps to run (the instances' own: "
+                      "data/lorr2023/simulation_time.json)")
+    lorr.add_argument("--routing", default="astar-reserve", help=f"routing policy on the tick grid: {routings} "
+                      "(default astar-reserve)")
+    lorr.add_argument("--seed", type=int, default=1, help="root seed (default 1)")
+    lorr.add_argument("--plan-limit-s", type=float, metavar="SECONDS", help="LoRR's per-tick planning limit: a "
+                      "tick over it makes every robot wait (off by default: runs repeat from their seed)")
+    lorr.add_argument("--out", help="output folder (default reports/lorr-<problem name>)")
+    lorr.add_argument("--report", action="store_true", help="also write report.html")
+
     sweep = sub.add_parser("sweep", help="run a grid of scenario x parameters x policies x seeds, resumably")
     sweep.add_argument("sweep", help="sweep YAML file")
     sweep.add_argument("--executor", choices=EXECUTORS, default="local",
@@ -101,6 +117,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "sweep":
             from .commands import sweep_command
             return sweep_command(args)
+        if args.command == "lorr":
+            from .commands import lorr_command
+            return lorr_command(args)
         if args.command == "route":
             from .commands import route_command
             return route_command(args)

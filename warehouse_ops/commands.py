@@ -227,3 +227,43 @@ def route_command(args) -> int:
     print(f"{len(answers)} queries: {ok} solved, {opt} optimal, "
           f"{sum(a.seconds for a in answers):.3f} s planning", file=sys.stderr)
     return 0
+
+
+def lorr_command(args) -> int:
+    """``lorr``: run a LoRR problem into --out (``lorr.json`` and the run files), or ``lorr validate``."""
+    if args.problem == "validate":
+        return lorr_validate_command(args)
+    if args.output or args.problem_file:
+        raise InputError("lorr: OUTPUT.json and --problem go with 'lorr validate'; to run a problem: "
+                         "lorr PROBLEM.json --steps N")
+    if args.steps is None:
+        raise InputError("lorr: --steps N is needed (the 2023 instances run 500 to 5,000 timesteps)")
+    if args.plan_limit_s is not None and not args.plan_limit_s > 0:
+        raise InputError(f"--plan-limit-s: expected a positive number of seconds, got {args.plan_limit_s:g}")
+    from .lorr.run import lorr_outputs, lorr_scenario
+    from .simulation import build_layout
+    check_policy_names(args.routing)
+    scenario = lorr_scenario(args.problem, args.steps, args.routing, args.seed)
+    layout = build_layout(scenario)
+    out = Path(args.out) if args.out else default_out("lorr", Path(args.problem).stem)
+    with staged(out) as tmp:
+        result = write_run(scenario, layout, tmp, report=args.report)
+        run = lorr_outputs(scenario, result, tmp, args.plan_limit_s)
+    s = run.plan_stats()
+    late = f", {run.late} timesteps late (every robot waited)" if args.plan_limit_s else ""
+    print(f"{scenario.name}: {run.replay.finished} tasks finished in {run.steps} timesteps by "
+          f"{scenario.robots.count} robots ({args.routing}){late}; time per tick {s['mean'] * 1e3:.1f} ms mean, "
+          f"{s['p99'] * 1e3:.1f} ms p99, {s['max'] * 1e3:.1f} ms max")
+    print(out / "lorr.json")
+    return 0
+
+
+def lorr_validate_command(args) -> int:
+    """``lorr validate``: replay an output on its problem; exit 0 valid, 3 invalid."""
+    if not args.output or not args.problem_file:
+        raise InputError("lorr validate: needs OUTPUT.json and --problem PROBLEM.json")
+    from .lorr.validate import validate
+    verdict = validate(args.output, args.problem_file)
+    print(f"{args.output}: {verdict.summary()}")
+    print(verdict.replay.finished)
+    return 0 if verdict.valid else 3

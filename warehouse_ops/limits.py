@@ -32,6 +32,8 @@ TABLE = (
     Limit("grid_cells", 2**20, "cells", "1024 x 1024, the largest MovingAI benchmark maps; such a grid validates in "
           "1-3 s, and each goal's distance map and tree of it take 8 MB"),
     Limit("file_bytes", 64 * MIB, "bytes", "any map, CSV or JSON file, checked before it is read"),
+    Limit("lorr_output_bytes", 1024 * MIB, "bytes", "a LoRR output JSON (unzipped): 10,000 agents x 5,000 "
+          "timesteps hold two paths of 100 MB each"),
     Limit("yaml_bytes", 4 * MIB, "bytes", "a scenario or sweep file (an inline 1024 x 1024 layout is about 1 MB)"),
     Limit("yaml_nodes", 100_000, "YAML nodes", "PyYAML builds 50,000 to 100,000 nodes a second"),
     Limit("yaml_expanded", 10_000_000, "nodes and characters",

@@ -11,7 +11,7 @@ from pydantic import ValidationError
 from . import yamlfile
 from .errors import InputError, cut, shown
 
-PATH_KEYS = ("layout.map", "orders.replay.file", "orders.lifelong.cells")
+PATH_KEYS = ("layout.map", "orders.replay.file", "orders.lifelong.cells", "orders.lorr.problem")
 """Keys whose value is a file path: relative to the scenario file, or to the cwd in ``--set``."""
 LAYOUT_SOURCES = ("map", "text", "generate")
 MAX_LISTED = 20

@@ -188,6 +188,8 @@ def resolved(scenario: Scenario) -> dict:
         layout["map"] = str(scenario.path(layout["map"]).resolve())
     if data["orders"].get("lifelong", {}).get("cells"):
         data["orders"]["lifelong"]["cells"] = str(scenario.path(data["orders"]["lifelong"]["cells"]).resolve())
+    if data["orders"].get("lorr", {}).get("problem"):
+        data["orders"]["lorr"]["problem"] = str(scenario.path(data["orders"]["lorr"]["problem"]).resolve())
     if data["orders"].get("replay"):
         data["orders"]["replay"]["file"] = str(scenario.path(data["orders"]["replay"]["file"]).resolve())
     return data

@@ -397,16 +397,23 @@ class LifelongConfig(Strict):
                               "file (default: starts = robot homes, goals = free cells beside racks)")
 
 
+class LorrConfig(Strict):
+    """League of Robot Runners mode: a LoRR 2023 problem's robots follow its roundrobin task lists."""
+    problem: str | None = Field(None, description="the LoRR problem JSON (mapFile, agentFile, taskFile, teamSize, "
+                                "...), relative to the scenario file; layout.map must be its map file")
+
+
 class OrdersConfig(Strict):
     """The order streams."""
-    mode: Literal["stream", "backlog", "replay", "lifelong"] = Field(
-        "stream", description="stream (Poisson), backlog (closed, always open_orders open), replay (an order log), or "
-        "lifelong (no orders: robots chase random goals)")
+    mode: Literal["stream", "backlog", "replay", "lifelong", "lorr"] = Field(
+        "stream", description="stream (Poisson), backlog (closed, always open_orders open), replay (an order log), "
+        "lifelong (no orders: robots chase random goals), or lorr (no orders: robots follow a LoRR problem's tasks)")
     outbound: OutboundConfig = Field(default_factory=OutboundConfig)
     inbound: InboundConfig = Field(default_factory=InboundConfig)
     backlog: BacklogConfig = Field(default_factory=BacklogConfig)
     replay: ReplayConfig | None = None
     lifelong: LifelongConfig = Field(default_factory=LifelongConfig)
+    lorr: LorrConfig = Field(default_factory=LorrConfig)
     batching: Literal["line", "order", "wave"] = Field(
         "line", description="how outbound lines share trips (up to `robots.tote_capacity` lines each): line (one "
         "line per trip), order (the lines of one order together, split when they overflow the tote), or wave "
@@ -421,6 +428,8 @@ class OrdersConfig(Strict):
     def _replay_file(self):
         if self.mode == "replay" and self.replay is None:
             raise ValueError("mode 'replay' needs replay.file")
+        if self.mode == "lorr" and self.lorr.problem is None:
+            raise KeyedError(("lorr", "problem"), "mode 'lorr' needs lorr.problem (a LoRR problem JSON)")
         return self
 
     @model_validator(mode="after")

@@ -18,6 +18,9 @@ from .world import World
 def build_layout(scenario: Scenario) -> Layout:
     """The scenario's grid, from a map file, inline text or the generator, with its slot capacities."""
     cfg = scenario.layout
+    if scenario.orders.mode == "lorr":
+        from .lorr.problem import problem_layout
+        return problem_layout(scenario)
     if cfg.map is not None:
         layout = read_layout_file(scenario.path(cfg.map), slot_capacity=cfg.slot_capacity,
                                   outbound_stations=cfg.outbound_stations,

@@ -84,8 +84,13 @@ class World:
             self.station_cells[s.id].items.extend(s.cells)
         n = scenario.robots.count
         self.goals: list[Cell] = []
+        self.lorr = None
         try:
-            if scenario.orders.mode == "lifelong":
+            if scenario.orders.mode == "lorr":
+                from .lorr.tasks import LorrTasks
+                self.lorr = LorrTasks(scenario, layout)
+                self.homes = self.lorr.homes
+            elif scenario.orders.mode == "lifelong":
                 cells = lifelong_cells(scenario, layout, lambda: home_cells(layout, self.distances, n))
                 self.goals = cells["goal"]
                 self.homes = choose_starts(cells["start"], n, self.rng["placement"])
@@ -117,13 +122,19 @@ class World:
         self.chargers = Chargers(self)
         homes = self.homes
         robot_seeds = self.rng["robots"].bit_generator.seed_seq.spawn(len(homes))
+        lorr = self.lorr
+        if lorr:
+            lorr.start(self.env)
         for i, (home, ss) in enumerate(zip(homes, robot_seeds)):
             robot = Robot(self, i, home, np.random.default_rng(ss))
             if robot.battery is not None:
                 self.batteries[robot.name] = robot.battery
+            if lorr:
+                lorr.place(robot)
             self.traffic.place(robot.name, home)
             self.router.placed(robot)
-            self.env.process(chase_goals(robot, self.goals) if self.goals else robot.run())
+            self.env.process(lorr.follow(robot, i) if lorr else chase_goals(robot, self.goals) if self.goals
+                             else robot.run())
         self.start_humans(set(homes))
         fleet = self.router.drive_fleet(self)
         if fleet is not None:

@@ -1,0 +1,77 @@
+"""The world's side of a LoRR run: every robot follows its roundrobin task list, and each tick is timed.
+
+A robot starts on its agent's start location facing east and drives to its
+tasks one after another (robot i: tasks i, i + teamSize, ... of the task
+file, read cyclically), logging ``goal_reached`` the tick it stands on one.
+A task at the robot's own cell is finished one tick later, as in the start
+kit (which checks tasks after each timestep's actions).
+"""
+from __future__ import annotations
+
+import time
+
+import simpy
+
+from ..errors import InputError
+from ..layout import Layout
+from .problem import Problem, read_problem
+from .rules import START_ORIENTATION, heading_of
+
+MARK_S = 1e-6
+"""A tick's time mark comes this long before the next tick, after all of the tick's events."""
+
+
+def check_scenario(scenario, problem: Problem) -> None:
+    """The scenario keys a LoRR run fixes: the fleet, a tick of one action, no humans, no batteries."""
+    robots, where = scenario.robots, scenario.where
+    wanted = [("robots.count", robots.count, problem.team_size), ("robots.speed", robots.speed, 1.0),
+              ("robots.turn_s", robots.turn_s, 1.0), ("robots.accel", robots.accel, None),
+              ("robots.battery", robots.battery, None), ("humans.count", scenario.humans.count, 0)]
+    for key, value, want in wanted:
+        if value != want:
+            raise InputError(f"{where(key)}: a LoRR run needs {key} {want} (one MAPF_T action a 1 s tick, "
+                             f"teamSize {problem.team_size} robots, no humans), got {value}")
+
+
+class LorrTasks:
+    """The roundrobin task lists of one run, the robots' start cells, and the wall time of each tick."""
+
+    def __init__(self, scenario, layout: Layout):
+        self.problem = read_problem(scenario.path(scenario.orders.lorr.problem))
+        check_scenario(scenario, self.problem)
+        if layout.free.shape != self.problem.free.shape:
+            raise InputError(f"{scenario.where('layout.map')}: lorr mode runs on the problem's map "
+                             f"{self.problem.map_path}, not on this layout")
+        self.homes = [self.problem.cell(s) for s in self.problem.starts]
+        self.tick_s: list[float] = []
+        """wall seconds the simulator spent on each tick (planning and moving every robot)"""
+
+    def place(self, robot) -> None:
+        """A robot starts facing east, as the start kit's robots do."""
+        robot.heading = heading_of(START_ORIENTATION)
+
+    def follow(self, robot, index: int):
+        """Process: drive robot *index* to each task in turn, logging ``goal_reached`` the tick it stands on it."""
+        w, problem = robot.world, self.problem
+        k = 0
+        while True:
+            goal = problem.cell(problem.task(index, k))
+            if goal == robot.cell:
+                yield w.env.timeout(w.clock.step_s)  # finished after the next timestep's actions
+            else:
+                yield from robot.travel(goal)
+            w.log.add(w.env.now, "goal_reached", robot.name, *robot.cell)
+            k += 1
+
+    def start(self, env: simpy.Environment) -> None:
+        """Start timing ticks (before any robot process, so that tick 0 is timed whole)."""
+        env.process(self._mark(env))
+
+    def _mark(self, env: simpy.Environment):
+        """Process: the wall time from the end of one tick's events to the end of the next one's."""
+        last = time.perf_counter()
+        while True:
+            yield env.timeout(len(self.tick_s) + 1 - MARK_S - env.now)
+            now = time.perf_counter()
+            self.tick_s.append(now - last)
+            last = now
