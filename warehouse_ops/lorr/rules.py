@@ -58,78 +58,101 @@ class Replay:
     """(agent, timestep) of each task finished, in order"""
 
 
-def first_error(problem: Problem, row, col, ori, act) -> tuple[int, int, str] | None:
-    """(agent, other agent or -1, message) of the first invalid action of one timestep, or None."""
-    n, h, w = len(act), problem.height, problem.width
-    ids = np.arange(n)
-    fw = act == F
-    nrow, ncol = row + DROW[ori] * fw, col + DCOL[ori] * fw
-    unknown = act >= UNKNOWN
-    off = (nrow < 0) | (nrow >= h) | (ncol < 0) | (ncol >= w)
-    off[~off] = ~problem.free[nrow[~off], ncol[~off]]
-    flagged: list[tuple[int, int, str]] = []
-    if unknown.any() or off.any():
-        i = int(np.argmax(unknown | off))
-        flagged.append((i, -1, "unknown action" if unknown[i] else "unallowed move"))
-        nrow, ncol = np.where(off, row, nrow), np.where(off, col, ncol)  # checked further as a wait
-    nxt, prev = nrow * w + ncol, row * w + col
-    if np.bincount(nxt, minlength=h * w).max() > 1:
-        order = np.argsort(nxt, kind="stable")
-        same = np.flatnonzero(np.r_[False, nxt[order][1:] == nxt[order][:-1]])
-        starts = np.ones(n, dtype=bool)
-        starts[same] = False
-        head = order[np.maximum.accumulate(np.where(starts, np.arange(n), 0))]
-        p = same[np.argmin(order[same])]
-        flagged.append((int(order[p]), int(head[p]), "vertex conflict"))
-    who = np.full(h * w, -1, dtype=np.int64)
-    who[prev] = ids
-    moved = np.flatnonzero(nxt != prev)
-    j = who[nxt[moved]]
-    swap = (j >= 0) & (j < moved)
-    swap[swap] = nxt[j[swap]] == prev[moved[swap]]
-    if swap.any():
-        k = int(np.argmax(swap))
-        flagged.append((int(moved[k]), int(j[k]), "edge conflict"))
-    return min(flagged, key=lambda f: f[0]) if flagged else None
+def step_table(problem: Problem) -> np.ndarray:
+    """(cells, 4) location one cell ahead of each location in each orientation; -1 off the map or blocked."""
+    h, w = problem.height, problem.width
+    row, col = np.divmod(np.arange(h * w), w)
+    table = np.full((h * w, 4), -1, dtype=np.int64)
+    for o in range(4):
+        r, c = row + DROW[o], col + DCOL[o]
+        inside = (r >= 0) & (r < h) & (c >= 0) & (c < w)
+        ok = inside.copy()
+        ok[inside] = problem.free[r[inside], c[inside]]
+        table[ok, o] = (r * w + c)[ok]
+    return table
+
+
+class Checker:
+    """Checks one timestep's actions as the start kit does, with scratch arrays kept between timesteps."""
+
+    def __init__(self, problem: Problem, n: int):
+        self.table = step_table(problem)
+        self.ids = np.arange(n)
+        self.last = np.zeros(problem.height * problem.width, dtype=np.int64)
+        """cell -> the last agent written there (read only where that agent is known to be)"""
+
+    def first_error(self, loc: np.ndarray, ori: np.ndarray, act: np.ndarray) -> tuple[int, int, str] | None:
+        """(agent, other agent or -1, message) of the first invalid action, in agent order, or None."""
+        ids, last = self.ids, self.last
+        fw = act == F
+        ahead = self.table[loc, ori]
+        unknown = act >= UNKNOWN
+        off = fw & (ahead < 0)
+        flagged: list[tuple[int, int, str]] = []
+        if unknown.any() or off.any():
+            i = int(np.argmax(unknown | off))
+            flagged.append((i, -1, "unknown action" if unknown[i] else "unallowed move"))
+            fw &= ~off  # checked further as a wait
+        nxt = np.where(fw, ahead, loc)
+        last[nxt] = ids
+        if (last[nxt] != ids).any():  # two agents end on one cell
+            order = np.argsort(nxt, kind="stable")
+            same = np.flatnonzero(np.r_[False, nxt[order][1:] == nxt[order][:-1]])
+            heads = np.ones(len(ids), dtype=bool)
+            heads[same] = False
+            head = order[np.maximum.accumulate(np.where(heads, np.arange(len(ids)), 0))]
+            p = same[np.argmin(order[same])]
+            flagged.append((int(order[p]), int(head[p]), "vertex conflict"))
+        movers = np.flatnonzero(fw)
+        if len(movers):
+            last[loc] = ids
+            j = last[nxt[movers]]  # the agent standing where each mover goes, if any
+            swap = (loc[j] == nxt[movers]) & (nxt[j] == loc[movers]) & (j < movers)
+            if swap.any():
+                k = int(np.argmax(swap))
+                flagged.append((int(movers[k]), int(j[k]), "edge conflict"))
+        return min(flagged, key=lambda f: f[0]) if flagged else None
 
 
 def replay(problem: Problem, actions: np.ndarray, orientations: np.ndarray | None = None) -> Replay:
     """Run (agents, timesteps) action codes from the problem's starts; count tasks as the start kit does."""
     n, steps = actions.shape
     width = problem.width
-    row, col = problem.starts // width, problem.starts % width
+    by_step = np.ascontiguousarray(actions.T)
+    loc = problem.starts.copy()
     ori = np.full(n, START_ORIENTATION) if orientations is None else np.asarray(orientations).copy()
+    checker = Checker(problem, n)
     counter = np.zeros(n, dtype=np.int64)
+    goal = np.empty(n, dtype=np.int64)
+    task_of = np.empty(n, dtype=np.int64)
     out = Replay(events=[[] for _ in range(n)])
     next_id = 0
 
     def assign(agents, t):
         nonlocal next_id
         goal[agents] = problem.tasks[(counter[agents] * n + agents) % len(problem.tasks)]
-        for a in agents.tolist():
-            out.events[a].append([next_id, t, "assigned"])
-            out.tasks.append([next_id, int(goal[a]) // width, int(goal[a]) % width])
-            task_of[a] = next_id
-            next_id += 1
+        task_of[agents] = np.arange(next_id, next_id + len(agents))
+        for a, task, g in zip(agents.tolist(), task_of[agents].tolist(), goal[agents].tolist()):
+            out.events[a].append([task, t, "assigned"])
+            out.tasks.append([task, g // width, g % width])
+        next_id += len(agents)
         counter[agents] += 1
 
-    goal = np.empty(n, dtype=np.int64)
-    task_of = np.empty(n, dtype=np.int64)
     assign(np.arange(n), 0)
     for t in range(steps):
-        act = actions[:, t]
-        error = first_error(problem, row, col, ori, act)
+        act = by_step[t]
+        error = checker.first_error(loc, ori, act)
         if error is not None:
             a, b, message = error
             out.errors.append([a, b, t + 1, message])
         else:
             fw = act == F
-            row, col = row + DROW[ori] * fw, col + DCOL[ori] * fw
+            loc = np.where(fw, checker.table[loc, ori], loc)
             ori = (ori + (act == R) - (act == C)) % 4
-        done = np.flatnonzero(row * width + col == goal)
+        done = np.flatnonzero(loc == goal)
         if len(done):
-            for a in done.tolist():
-                out.events[a].append([int(task_of[a]), t + 1, "finished"])
+            for a, task in zip(done.tolist(), task_of[done].tolist()):
+                out.events[a].append([task, t + 1, "finished"])
                 out.finishes.append((a, t + 1))
             out.finished += len(done)
             assign(done, t + 1)

@@ -73,13 +73,12 @@ def late_schedule(actions: np.ndarray, tick_s: list[float], limit_s: float | Non
     columns, times, late = [], [], 0
     wait = np.full(actions.shape[0], LATE, dtype=np.uint8)
     for k, s in enumerate(tick_s[:steps]):
-        extra = max(math.ceil(s / limit_s - 1e-9) - 1, 0)
+        extra = min(max(math.ceil(s / limit_s - 1e-9) - 1, 0), steps - len(columns))
         columns += [wait] * extra + [actions[:, k]]
         times += [limit_s] * extra + [s - extra * limit_s]
         late += extra
         if len(columns) >= steps:
             break
-    late -= max(len(columns) - steps, 0)
     return np.stack(columns[:steps], axis=1), times[:steps], late
 
 

@@ -4,7 +4,10 @@ A robot starts on its agent's start location facing east and drives to its
 tasks one after another (robot i: tasks i, i + teamSize, ... of the task
 file, read cyclically), logging ``goal_reached`` the tick it stands on one.
 A task at the robot's own cell is finished one tick later, as in the start
-kit (which checks tasks after each timestep's actions).
+kit (which checks tasks after each timestep's actions). A robot that passes
+over its task's cell on the way (a planner may route it through and back)
+finishes the task there, as LoRR counts it: at the end of each tick the
+travel of every robot standing on its task's cell is ended (its ``until``).
 """
 from __future__ import annotations
 
@@ -43,6 +46,8 @@ class LorrTasks:
             raise InputError(f"{scenario.where('layout.map')}: lorr mode runs on the problem's map "
                              f"{self.problem.map_path}, not on this layout")
         self.homes = [self.problem.cell(s) for s in self.problem.starts]
+        self.travelling: dict[str, tuple] = {}
+        """robot name -> (robot, task cell, the event that ends its travel there)"""
         self.tick_s: list[float] = []
         """wall seconds the simulator spent on each tick (planning and moving every robot)"""
 
@@ -58,8 +63,11 @@ class LorrTasks:
             goal = problem.cell(problem.task(index, k))
             if goal == robot.cell:
                 yield w.env.timeout(w.clock.step_s)  # finished after the next timestep's actions
-            else:
-                yield from robot.travel(goal)
+            while robot.cell != goal:
+                there = w.env.event()
+                self.travelling[robot.name] = (robot, goal, there)
+                yield from robot.travel(goal, until=there)
+            self.travelling.pop(robot.name, None)
             w.log.add(w.env.now, "goal_reached", robot.name, *robot.cell)
             k += 1
 
@@ -68,10 +76,13 @@ class LorrTasks:
         env.process(self._mark(env))
 
     def _mark(self, env: simpy.Environment):
-        """Process: the wall time from the end of one tick's events to the end of the next one's."""
+        """Process: at the end of each tick, stop robots on their task's cell and take the tick's wall time."""
         last = time.perf_counter()
         while True:
             yield env.timeout(len(self.tick_s) + 1 - MARK_S - env.now)
+            for robot, goal, there in self.travelling.values():
+                if robot.cell == goal and not there.triggered:
+                    there.succeed()
             now = time.perf_counter()
             self.tick_s.append(now - last)
             last = now
