@@ -25,6 +25,7 @@ BENCHMARKS = (
     ("slotting: decision time per slot choice; maxspace-q vs emptiest, common random numbers",
      "slotting_speed.py"),
     ("lifelong MAPF: wfi_warehouse vs published POGEMA results", "lifelong.py"),
+    ("League of Robot Runners 2023 instances: tasks finished vs the best known, validated", "lorr.py"),
     ("sweep: medium.yaml over robot counts, serial vs Ray with 2 workers", "sweep_speed.py"),
     ("make demo: from a clean policy cache, training included; does its bottom line separate?", "demo_time.py"),
 )

@@ -1,0 +1,72 @@
+"""League of Robot Runners 2023 main-round instances: tasks finished against the best known, validated.
+
+Each instance runs as ``warehouse-ops lorr`` does (seed 1, its own number of
+timesteps from ``data/lorr2023/simulation_time.json``), its ``lorr.json`` is
+checked by the validator, and the figures are the tasks finished (and their
+share of the best known, from the Benchmark-Archive's table) and the wall
+time per tick (mean, p99, max: planning and moving every robot).
+``--quick``: MR23-I-04 for 100 timesteps; ``--large`` adds MR23-I-10
+(10,000 robots, 5,000 timesteps). ``--routing`` (comma-separated) defaults to
+``pibt`` when it is registered, else ``astar-reserve``.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from common import print_figure, timed  # noqa: E402
+
+from warehouse_ops.catalogue import ROUTING  # noqa: E402
+from warehouse_ops.lorr.run import lorr_outputs, lorr_scenario  # noqa: E402
+from warehouse_ops.lorr.validate import validate  # noqa: E402
+from warehouse_ops.rundir import write_run  # noqa: E402
+from warehouse_ops.simulation import build_layout  # noqa: E402
+
+DATA = Path(__file__).resolve().parents[1] / "data" / "lorr2023"
+BEST = {"MR23-I-04": 1741, "MR23-I-03": 3042, "MR23-I-05": 7432, "MR23-I-10": 194677}
+"""Best known tasks finished (the Benchmark-Archive's README table; data/README.md)."""
+SIM = {f"MR23-{k}": v for k, v in json.loads((DATA / "simulation_time.json").read_text()).items()}
+"""Timesteps each instance runs."""
+
+
+def run_instance(name: str, steps: int, routing: str, folder: Path) -> None:
+    """Run one instance, validate its output, print its figures."""
+    problem = DATA / f"{name}.json"
+    folder.mkdir(parents=True)
+    scenario = lorr_scenario(problem, steps, routing)
+    result, wall = timed(write_run, scenario, build_layout(scenario), folder, report=False, progress=False)
+    run = lorr_outputs(scenario, result, folder)
+    verdict = validate(folder / "lorr.json", problem)
+    assert verdict.valid and verdict.replay.finished == run.replay.finished, verdict.summary()
+    s = run.plan_stats()
+    share = f"{run.replay.finished / BEST[name]:.0%} of the best known {BEST[name]:,}" if steps == SIM[name] else \
+        f"{steps} of {SIM[name]} timesteps"
+    print_figure(f"lorr {name}, {routing}", run.replay.finished, "tasks",
+                 f"{share}; validator clean; per tick {s['mean'] * 1e3:.1f} ms mean, {s['p99'] * 1e3:.1f} ms p99, "
+                 f"{s['max'] * 1e3:.1f} ms max; {wall:.0f} s wall")
+
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="MR23-I-04 for 100 timesteps")
+    ap.add_argument("--large", action="store_true", help="also MR23-I-10 (10,000 robots, 5,000 timesteps)")
+    ap.add_argument("--routing", help="routings, comma-separated (default pibt if registered, else astar-reserve)")
+    args = ap.parse_args(argv)
+    routings = args.routing.split(",") if args.routing else ["pibt" if "pibt" in ROUTING.names() else "astar-reserve"]
+    instances = [("MR23-I-04", 100)] if args.quick else [(n, SIM[n]) for n in ("MR23-I-04", "MR23-I-03", "MR23-I-05")]
+    if args.large:
+        instances.append(("MR23-I-10", SIM["MR23-I-10"]))
+    with tempfile.TemporaryDirectory() as tmp:
+        for routing in routings:
+            for name, steps in instances:
+                run_instance(name, steps, routing, Path(tmp) / f"{name}-{routing}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
