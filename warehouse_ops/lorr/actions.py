@@ -25,11 +25,19 @@ def ffill(values: np.ndarray, known: np.ndarray) -> np.ndarray:
     return values[last]
 
 
+def robot_numbers(agents) -> np.ndarray:
+    """N of each ``robot-N`` in a column of agent names, -1 for any other agent (read per distinct name)."""
+    names = agents.astype("category")
+    number = names.cat.categories.astype(str).str.extract(r"^robot-(\d+)$")[0].fillna(-1).astype(np.int64)
+    codes = names.cat.codes.to_numpy()
+    return np.where(codes >= 0, number.to_numpy()[codes], -1)
+
+
 def actions_from_log(frame, n: int, steps: int, routing: str = "the router") -> np.ndarray:
     """(robots, timesteps) action codes of ``robot-0`` .. ``robot-{n-1}`` from their spawn, move and turn events."""
-    agent = frame["agent"].astype(str)
-    rows = frame[frame["event"].isin(KINDS).to_numpy(bool) & agent.str.startswith("robot-").to_numpy(bool)]
-    robot = rows["agent"].astype(str).str.slice(6).astype(np.int64).to_numpy()
+    rows = frame[frame["event"].isin(KINDS).to_numpy(bool)]
+    robot = robot_numbers(rows["agent"])
+    rows, robot = rows[robot >= 0], robot[robot >= 0]
     order = np.argsort(robot, kind="stable")  # the log is in time order: each robot's spawn comes first
     robot = robot[order]
     event = rows["event"].astype(str).to_numpy()[order]
@@ -44,8 +52,8 @@ def actions_from_log(frame, n: int, steps: int, routing: str = "the router") -> 
         if mask.any():
             i = int(np.argmax(mask))
             raise InputError(f"routing {routing}: robot-{robot[i]} at t={t[i]:g} s {what}: the LoRR output needs "
-                             f"one MAPF_T action (F, R, C or W) per robot per 1 s tick; use a router that plans on "
-                             f"the tick grid (astar-reserve, pibt) with robots.turn_s 1")
+                             f"one MAPF_T action (F, R, C or W) per robot per 1 s tick, and this router's moves are not "
+                             f"all on that grid: lorr.json is not written")
 
     refuse(acts & (np.abs(t - tick) > OFF_GRID_S), "moved or turned off the tick grid")
     heading = ffill(np.where(spawn, heading_of(START_ORIENTATION), value), spawn | turn)

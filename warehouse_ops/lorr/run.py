@@ -2,7 +2,10 @@
 
 The scenario is lorr mode on the problem's map: ``teamSize`` robots, speed
 1 cell/s and ``turn_s`` 1 s (a tick is one ``MAPF_T`` action), no humans,
-``steps`` seconds. ``lorr.json`` is built from the event log
+``steps`` seconds, and a patience as long as the run (a reservation planner
+that gives up on its plans drives like ``astar``, whose waits and side
+steps are off the tick grid: with this patience ``astar-reserve`` keeps
+planning on the grid). ``lorr.json`` is built from the event log
 (:mod:`.actions`) and scored by the same replay as the validator, so it
 recounts exactly what the simulation did.
 
@@ -57,7 +60,7 @@ def lorr_scenario(problem_path: str | Path, steps: int, routing: str, seed: int 
         "name": f"lorr-{problem_path.stem}", "seed": seed, "duration_s": float(steps),
         "description": f"LoRR problem {problem_path.name} for {steps} timesteps",
         "layout": {"map": str(problem.map_path)},
-        "robots": {"count": problem.team_size, "speed": 1.0, "turn_s": 1.0},
+        "robots": {"count": problem.team_size, "speed": 1.0, "turn_s": 1.0, "patience_s": float(steps)},
         "humans": {"count": 0},
         "orders": {"mode": "lorr", "lorr": {"problem": str(problem_path)}},
         "policies": {"routing": routing},
