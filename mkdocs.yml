@@ -60,6 +60,7 @@ nav:
   - Compare and statistics: compare.md
   - Sweeps: sweeps.md
   - Benchmarks: benchmarks.md
+  - LoRR instances: lorr.md
   - Output files and limits: outputs.md
   - Extending: extending.md
   - Tests and data: development.md

@@ -42,12 +42,12 @@ def run_instance(name: str, steps: int, routing: str, folder: Path) -> None:
     run = lorr_outputs(scenario, result, folder)
     verdict = validate(folder / "lorr.json", problem)
     assert verdict.valid and verdict.replay.finished == run.replay.finished, verdict.summary()
-    s = run.plan_stats()
+    s, cpu = run.plan_stats(), run.plan_stats(cpu=True)
     share = f"{run.replay.finished / BEST[name]:.0%} of the best known {BEST[name]:,}" if steps == SIM[name] else \
         f"{steps} of {SIM[name]} timesteps"
     print_figure(f"lorr {name}, {routing}", run.replay.finished, "tasks",
                  f"{share}; validator clean; per tick {s['mean'] * 1e3:.1f} ms mean, {s['p99'] * 1e3:.1f} ms p99, "
-                 f"{s['max'] * 1e3:.1f} ms max; {wall:.0f} s wall")
+                 f"{s['max'] * 1e3:.1f} ms max (CPU {cpu['mean'] * 1e3:.1f} ms mean); {wall:.0f} s wall")
 
 
 

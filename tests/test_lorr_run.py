@@ -43,9 +43,14 @@ def test_a_run_writes_lorr_json_and_the_run_files(run_dir):
     assert doc["plannerPaths"] == doc["actualPaths"] and len(doc["plannerTimes"]) == STEPS
     assert doc["numTaskFinished"] > 50  # astar-reserve finishes 90-odd tasks in 50 timesteps
     assert set("".join(doc["actualPaths"])) <= set("FRCW,")
+    # what PlanViz reads: every event's task is in tasks ([id, row, column]); events per agent
+    ids = {task[0] for task in doc["tasks"]}
+    assert len(doc["events"]) == 100 and all(e[0] in ids and e[2] in ("assigned", "finished")
+                                               for agent in doc["events"] for e in agent)
     summary = json.loads((run_dir / "lorr_summary.json").read_text())
     assert summary["tasks_finished"] == doc["numTaskFinished"] and summary["valid"]
     assert 0 < summary["plan_s"]["mean"] <= summary["plan_s"]["p99"] <= summary["plan_s"]["max"]
+    assert 0 < summary["plan_cpu_s"]["mean"] <= summary["plan_cpu_s"]["max"]
 
 
 def test_the_validator_recounts_our_output_exactly(run_dir, capsys):

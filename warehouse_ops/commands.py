@@ -249,11 +249,12 @@ def lorr_command(args) -> int:
     with staged(out) as tmp:
         result = write_run(scenario, layout, tmp, report=args.report)
         run = lorr_outputs(scenario, result, tmp, args.plan_limit_s)
-    s = run.plan_stats()
+    s, cpu = run.plan_stats(), run.plan_stats(cpu=True)
     late = f", {run.late} timesteps late (every robot waited)" if args.plan_limit_s else ""
     print(f"{scenario.name}: {run.replay.finished} tasks finished in {run.steps} timesteps by "
           f"{scenario.robots.count} robots ({args.routing}){late}; time per tick {s['mean'] * 1e3:.1f} ms mean, "
-          f"{s['p99'] * 1e3:.1f} ms p99, {s['max'] * 1e3:.1f} ms max")
+          f"{s['p99'] * 1e3:.1f} ms p99, {s['max'] * 1e3:.1f} ms max (CPU {cpu['mean'] * 1e3:.1f} ms mean, "
+          f"{cpu['max'] * 1e3:.1f} ms max)")
     print(out / "lorr.json")
     return 0
 

@@ -39,12 +39,13 @@ class LorrRun:
     replay: Replay
     steps: int
     tick_s: list[float]
+    tick_cpu_s: list[float]
     late: int
     """timesteps every robot waited for a late planner"""
 
-    def plan_stats(self) -> dict[str, float]:
-        """Mean, 99th percentile and maximum of the per-tick wall time, in seconds."""
-        s = np.asarray(self.tick_s, dtype=float)
+    def plan_stats(self, cpu: bool = False) -> dict[str, float]:
+        """Mean, 99th percentile and maximum of the per-tick wall time (or CPU time), in seconds."""
+        s = np.asarray(self.tick_cpu_s if cpu else self.tick_s, dtype=float)
         if not len(s):
             return {"mean": 0.0, "p99": 0.0, "max": 0.0}
         return {"mean": float(s.mean()), "p99": float(np.percentile(s, 99)), "max": float(s.max())}
@@ -95,10 +96,11 @@ def lorr_outputs(scenario: Scenario, result, folder: Path, limit_s: float | None
     actual = np.where(planned == LATE, W, planned).astype(np.uint8)
     outcome = replay(lorr.problem, actual)
     write_output(folder / "lorr.json", document(lorr.problem, actual, planned, times, outcome))
-    run = LorrRun(outcome, steps, list(lorr.tick_s[:steps]), late)
+    run = LorrRun(outcome, steps, list(lorr.tick_s[:steps]), list(lorr.tick_cpu_s[:steps]), late)
     summary = {"problem": str(lorr.problem.path.name), "routing": scenario.policies.routing, "seed": scenario.seed,
                "timesteps": steps, "agents": lorr.problem.team_size, "tasks_finished": outcome.finished,
-               "valid": not outcome.errors, "plan_s": run.plan_stats(), "plan_limit_s": limit_s,
+               "valid": not outcome.errors, "plan_s": run.plan_stats(), "plan_cpu_s": run.plan_stats(cpu=True),
+               "plan_limit_s": limit_s,
                "late_timesteps": late}
     (folder / "lorr_summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     return run

@@ -50,6 +50,8 @@ class LorrTasks:
         """robot name -> (robot, task cell, the event that ends its travel there)"""
         self.tick_s: list[float] = []
         """wall seconds the simulator spent on each tick (planning and moving every robot)"""
+        self.tick_cpu_s: list[float] = []
+        """CPU seconds of this process on each tick (what a busy machine does not inflate)"""
 
     def place(self, robot) -> None:
         """A robot starts facing east, as the start kit's robots do."""
@@ -77,12 +79,13 @@ class LorrTasks:
 
     def _mark(self, env: simpy.Environment):
         """Process: at the end of each tick, stop robots on their task's cell and take the tick's wall time."""
-        last = time.perf_counter()
+        last, last_cpu = time.perf_counter(), time.process_time()
         while True:
             yield env.timeout(len(self.tick_s) + 1 - MARK_S - env.now)
             for robot, goal, there in self.travelling.values():
                 if robot.cell == goal and not there.triggered:
                     there.succeed()
-            now = time.perf_counter()
+            now, cpu = time.perf_counter(), time.process_time()
             self.tick_s.append(now - last)
-            last = now
+            self.tick_cpu_s.append(cpu - last_cpu)
+            last, last_cpu = now, cpu
