@@ -12,7 +12,7 @@ from warehouse_ops.cli import main
 from warehouse_ops.errors import InputError
 from warehouse_ops.lorr.actions import actions_from_log
 from warehouse_ops.lorr.output import LATE
-from warehouse_ops.lorr.run import late_schedule
+from warehouse_ops.lorr.run import late_schedule, lorr_scenario
 from warehouse_ops.lorr.validate import validate
 from warehouse_ops.scenario import scenario_from_dict
 from warehouse_ops.simulation import build_layout, simulate
@@ -141,3 +141,11 @@ def test_lorr_mode_needs_a_problem():
     data["orders"] = {"mode": "lorr"}
     with pytest.raises(InputError, match="orders.lorr.problem"):
         scenario_from_dict(data, "s.yaml", str(ROOT))
+
+
+def test_the_lorr_scenario_keeps_astar_reserve_on_the_tick_grid():
+    # with its default patience astar-reserve gives up on standing plans and drives on like astar, whose
+    # side steps last random times: a 500-step MR23-I-04 run then moved robot-0 at t=268.789 s
+    scenario = lorr_scenario(I04, 7, "astar-reserve", seed=3)
+    assert scenario.robots.patience_s == 7 and scenario.duration_s == 7 and scenario.seed == 3
+    assert (scenario.robots.count, scenario.robots.speed, scenario.robots.turn_s) == (100, 1, 1)
