@@ -182,7 +182,7 @@ def test_a_flat_battery_strands_the_robot_it_holds_its_cell_and_its_episode_ends
 def test_random_tasks_with_batteries_pass_the_api_test_and_their_logs_conserve_energy():
     small = load_scenario("scenarios/demo.yaml", ["robots.count=4", "humans.count=2"])
     flat = small.model_copy(update={"robots": small.robots.model_copy(update={
-        "battery": BatteryConfig(capacity=40, per_cell=1, idle_per_s=0.2, charge_per_s=1)})})
+        "battery": BatteryConfig(capacity=20, per_cell=1, idle_per_s=0.2, charge_per_s=1)})})
     env = MultiRobotEnv(flat, max_steps=60)
     parallel_api_test(env, num_cycles=300)
     rng = np.random.default_rng(5)
