@@ -82,3 +82,19 @@ def test_first_asked_goal_gets_the_same_path_and_length_without_its_tree(case, p
     assert length == whole.distance(start, goal)
     first.path(start, goal)
     assert first.computed == 1
+
+
+@settings(max_examples=150, deadline=None)
+@given(grids(), st.lists(st.integers(0, 10**6), min_size=1, max_size=6))
+def test_walks_from_many_starts_are_their_paths(case, picks):
+    """One search for a goal's starts (``route``'s batch) gives each start the path :meth:`path` gives it."""
+    free, goal = case
+    h, w = free.shape
+    starts = [(p % w, (p // w) % h) for p in picks]
+    maps = DistanceMaps(free)
+    cells, ends = maps.walks(np.array([y * w + x for x, y in starts]), goal)
+    assert maps.computed == 0
+    for k, start in enumerate(starts):
+        flat = cells[ends[k - 1] if k else 0:ends[k]].tolist()
+        path = DistanceMaps(free).path(start, goal) if free[start[1], start[0]] else None
+        assert [(i % w, i // w) for i in flat] == (path or [])

@@ -373,3 +373,43 @@ def test_plan_detour_length_on_a_two_lane_corridor():
     assert is_valid_path(lay.free, path, start, goal)
     # both lanes blocked at x = 3
     assert router.plan(start, goal, avoid=frozenset({(3, 1), (3, 2)})) is None
+
+
+# --------------------------------------------------------------------------- batched answers
+
+def test_batched_answers_are_the_router_s_own_paths_and_lengths(map_path, raw_free):
+    """Queries sharing goals (a goal's queries answered in one search) get exactly the paths ``plan`` gives one
+    at a time, and ``optimal`` equals networkx's length, for repeated and single goals alike."""
+    from warehouse_ops.queries import Query, answer
+    layout = read_grid(map_path("warehouse-10-20-10-2-1"))
+    cells = layout.free_cells
+    rng = random.Random(5)
+    goals = rng.sample(cells, 12)
+    queries = [Query(rng.choice(cells), rng.choice(goals[:4]) if k % 3 else rng.choice(goals), f"q{k}")
+               for k in range(120)]
+    queries.append(Query(goals[0], goals[0], "start is goal"))
+    got = answer(AStarRouter(layout, DistanceMaps(layout.free)), layout, queries)
+    graph = grid_graph(layout.free)
+    one_by_one = AStarRouter(layout, DistanceMaps(layout.free))
+    for k, q in enumerate(queries):
+        assert got.path(k) == one_by_one.plan(q.start, q.goal)
+        assert got.optimal[k] == got.lengths[k] == nx.shortest_path_length(graph, q.start, q.goal)
+    assert got.seconds.min() > 0
+
+
+class _WrongRouter(AStarRouter):
+    """Returns a path that jumps a cell, one off the map, or one ending elsewhere."""
+
+    def plan(self, start, goal, avoid=frozenset()):
+        path = super().plan(start, goal, avoid)
+        return {0: path[:1] + path[2:], 1: [(-1, start[1])] + path, 2: path[:-1]}[start[0] % 3]
+
+
+def test_validation_catches_a_wrong_router():
+    """The validation columns do not trust the router: a broken path is a failed query."""
+    from warehouse_ops.queries import Query, answer
+    layout = parse_layout_text("#########\n#P......#\n#.......#\n#########\n")
+    queries = [Query((x, 1), (7, 2), f"q{x}") for x in (1, 2, 3)]
+    got = answer(_WrongRouter(layout, DistanceMaps(layout.free)), layout, queries)
+    assert got.success.tolist() == [False, False, False]
+    assert got.lengths.tolist() == [-1, -1, -1] and got.optimal.tolist() == [7, 6, 5]

@@ -222,10 +222,9 @@ def route_command(args) -> int:
         pbuf = io.StringIO()
         write_paths(answers, pbuf)
         write_text(Path(args.paths), pbuf.getvalue())
-    ok = sum(a.success for a in answers)
-    opt = sum(a.success and len(a.path) - 1 == a.optimal for a in answers)
-    print(f"{len(answers)} queries: {ok} solved, {opt} optimal, "
-          f"{sum(a.seconds for a in answers):.3f} s planning", file=sys.stderr)
+    ok, opt = int(answers.success.sum()), int((answers.success & (answers.lengths == answers.optimal)).sum())
+    print(f"{len(answers.queries)} queries: {ok} solved, {opt} optimal, "
+          f"{answers.seconds.sum():.3f} s planning", file=sys.stderr)
     return 0
 
 

@@ -36,9 +36,9 @@ def moves(free: np.ndarray) -> np.ndarray:
 
 @cache
 def _compiled():
-    """(:func:`_bfs`, :func:`_walk`, :func:`_bfs_until`, :func:`_meet`) compiled by numba (imported on first use)."""
+    """(:func:`_bfs`, :func:`_walk`, :func:`_tree_walks`, :func:`_meet`) compiled by numba (imported on first use)."""
     from numba import njit
-    return tuple(njit(cache=True, nogil=True)(f) for f in (_bfs, _walk, _bfs_until, _meet))
+    return tuple(njit(cache=True, nogil=True)(f) for f in (_bfs, _walk, _tree_walks, _meet))
 
 
 def _bfs(moves, width, goal, parent, dist):  # pragma: no cover  (compiled)
@@ -82,15 +82,22 @@ def _walk(parent, start, goal):  # pragma: no cover  (compiled)
     return out
 
 
-def _bfs_until(moves, width, goal, start):  # pragma: no cover  (compiled)
-    """:func:`_bfs`'s tree from *goal*, stopped when it reaches *start*: up to *start* the whole search's (the same
-    order), so the walk from *start* is the same."""
-    parent = np.full(moves.size, NO_PARENT, np.int32)
+def _tree_walks(moves, width, goal, starts):  # pragma: no cover  (compiled)
+    """Per start the walk up :func:`_bfs`'s tree from *goal* (the search stopped once it has reached every start,
+    so the same walks): the cell indices of all walks end to end and each walk's end offset (none: unreachable)."""
+    n = moves.size
+    parent = np.full(n, NO_PARENT, np.int32)
+    wanted = np.zeros(n, np.bool_)
+    left = 0
+    for s in starts:
+        if s != goal and not wanted[s]:
+            wanted[s] = True
+            left += 1
     parent[goal] = goal
-    queue = np.empty(moves.size, np.int64)
+    queue = np.empty(n, np.int64)
     queue[0] = goal
     head, tail = 0, 1
-    while head < tail and parent[start] == NO_PARENT:
+    while head < tail and left:
         i = queue[head]
         head += 1
         m = moves[i]
@@ -99,8 +106,26 @@ def _bfs_until(moves, width, goal, start):  # pragma: no cover  (compiled)
                 parent[j] = i
                 queue[tail] = j
                 tail += 1
-    parent[goal] = NO_PARENT
-    return parent
+                if wanted[j]:
+                    left -= 1
+    ends = np.empty(starts.size, np.int64)
+    total = 0
+    for k in range(starts.size):
+        i, size = starts[k], 1
+        while i != goal and parent[i] != NO_PARENT:
+            i = parent[i]
+            size += 1
+        total += size if i == goal else 0
+        ends[k] = total
+    cells = np.empty(total, np.int64)
+    at = 0
+    for k in range(starts.size):
+        i = starts[k]
+        while at < ends[k]:
+            cells[at] = i
+            i = parent[i]
+            at += 1
+    return cells, ends
 
 
 def _meet(moves, width, start, goal):  # pragma: no cover  (compiled)
@@ -203,15 +228,25 @@ class DistanceMaps:
         """A shortest path start..goal (both included), walked up the goal's tree."""
         first, i, end = self._first_time(goal), self._index(start), self._index(goal)
         if first is None:
-            parent = self._tree(goal)[0]
+            walk = _compiled()[1](self._tree(goal)[0], i, end).tolist()
         elif first >= 0:
-            parent = _compiled()[2](self._moves, self.width, first, i)
+            walk = _compiled()[2](self._moves, self.width, first, np.array([i], np.int64))[0].tolist()
         else:
             return [start] if i == end else None
-        walk = _compiled()[1](parent, i, end).tolist()
         if len(walk) < 2:
             return [start] if walk else None
         return list(itemgetter(*walk)(self._cell))
+
+    def walks(self, starts: np.ndarray, goal: Cell) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`path` from each of *starts* (cell indices y * width + x) to *goal* in one search, without
+        caching a tree: the paths' cell indices end to end and each path's end offset (an empty path: none)."""
+        starts = np.ascontiguousarray(starts, dtype=np.int64)
+        end = self._index(goal)
+        x, y = goal
+        if 0 <= x < self.width and 0 <= y < self.height and self.free[y, x]:
+            return _compiled()[2](self._moves, self.width, end, starts)
+        ends = np.cumsum(starts == end)
+        return np.full(ends[-1] if ends.size else 0, end, np.int64), ends
 
     def _index(self, cell: Cell) -> int:
         return cell[1] * self.width + cell[0]

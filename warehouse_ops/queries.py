@@ -1,9 +1,6 @@
 """Path queries for ``route``: MovingAI .scen and pairs CSV in, one result per query out."""
 from __future__ import annotations
 
-import csv
-import itertools
-import json
 import time
 from dataclasses import dataclass
 from functools import cache
@@ -25,25 +22,6 @@ class Query:
     start: Cell
     goal: Cell
     where: str  # file and line, for messages
-
-
-@dataclass
-class Answer:
-    query: Query
-    path: list[Cell] | None
-    optimal: int
-    seconds: float
-
-    @property
-    def success(self) -> bool:
-        """A path that starts, ends and steps 4-connected through free cells."""
-        return self.path is not None
-
-    def row(self) -> dict:
-        s, g = self.query.start, self.query.goal
-        return {"sx": s[0], "sy": s[1], "gx": g[0], "gy": g[1],
-                "length": len(self.path) - 1 if self.path else -1, "optimal": self.optimal,
-                "success": self.success, "seconds": f"{self.seconds:.6f}"}
 
 
 def _query(layout: Layout, start: Cell, goal: Cell, where: str) -> Query:
@@ -112,58 +90,205 @@ def read_pairs(path: str | Path, layout: Layout) -> list[Query]:
 
 def valid_path(layout: Layout, path: list[Cell], start: Cell, goal: Cell) -> bool:
     """True if *path* runs start..goal through free cells in 4-connected unit steps."""
-    if not path or path[0] != start or path[-1] != goal:
+    if not path:
         return False
-    xy = np.fromiter(itertools.chain.from_iterable(path), dtype=np.int64, count=2 * len(path))
-    return _compiled_steps()(layout.free, xy)
+    flat = _flat(layout, path)
+    xy = np.array([[*start, *goal]], dtype=np.int64)
+    return bool(_compiled()[0](layout.free, flat, np.zeros(1, np.int64), np.array([flat.size]), xy)[0])
+
+
+@dataclass
+class Answers:
+    """The answers to *queries*, columns in query order: every path's cell indices (y * width + x) end to end in
+    *cells*, path k from ``begins[k]`` to ``ends[k]`` (an empty path: none); ``success`` from :func:`check_walks`, ``optimal``
+    from :func:`check_lengths`, ``seconds`` the router's time for the query."""
+    queries: list[Query]
+    width: int
+    cells: np.ndarray
+    begins: np.ndarray
+    ends: np.ndarray
+    success: np.ndarray
+    optimal: np.ndarray
+    seconds: np.ndarray
+
+    @property
+    def lengths(self) -> np.ndarray:
+        """Steps of each successful path, -1 for the others."""
+        return np.where(self.success, self.ends - self.begins - 1, -1)
+
+    def path(self, k: int) -> list[Cell] | None:
+        """Query *k*'s path as cells, or None."""
+        if not self.success[k]:
+            return None
+        flat = self.cells[self.begins[k]:self.ends[k]]
+        return list(zip((flat % self.width).tolist(), (flat // self.width).tolist()))
+
+
+def answer(router, layout: Layout, queries: list[Query]) -> Answers:
+    """Ask *router* every query, timed, then validate each path and take ``optimal`` from a BFS of this module.
+
+    A router whose plan is the walk up a goal's BFS tree (``astar`` when turns are free) answers a goal's queries
+    in one search (:meth:`DistanceMaps.walks`); each of them is given an equal share of that search's time.
+    """
+    w = layout.width
+    xy = np.array([(*q.start, *q.goal) for q in queries], dtype=np.int64).reshape(-1, 4)
+    starts, goals = xy[:, 1] * w + xy[:, 0], xy[:, 3] * w + xy[:, 2]
+    order = np.argsort(goals, kind="stable")
+    cuts = np.flatnonzero(np.diff(goals[order])) + 1
+    tree = _tree_router(router)
+    seconds, parts, where = np.zeros(len(queries)), [], []
+    if tree is not None:
+        for group in np.split(order, cuts):
+            t0 = time.perf_counter()
+            parts.append(tree.walks(starts[group], queries[group[0]].goal))
+            seconds[group] = (time.perf_counter() - t0) / group.size
+            where.append(group)
+    else:
+        for k, q in enumerate(queries):
+            t0 = time.perf_counter()
+            path = router.plan(q.start, q.goal)
+            seconds[k] = time.perf_counter() - t0
+            flat = _flat(layout, path or ())
+            parts.append((flat, np.array([flat.size])))
+            where.append(np.array([k]))
+    cells = np.concatenate([c for c, _ in parts])
+    base = np.cumsum([0] + [c.size for c, _ in parts[:-1]])
+    joined = np.concatenate([e for _, e in parts]) + np.repeat(base, [e.size for _, e in parts])
+    who = np.concatenate(where)
+    begins, ends = np.empty(len(queries), np.int64), np.empty(len(queries), np.int64)
+    ends[who], begins[who] = joined, np.r_[0, joined[:-1]]
+    success = _compiled()[0](layout.free, cells, begins, ends, xy)
+    optimal = _compiled()[1](layout.free, xy[order], np.r_[cuts, len(queries)])[np.argsort(order)]
+    return Answers(queries, w, cells, begins, ends, success, optimal, seconds)
+
+
+def _flat(layout: Layout, path) -> np.ndarray:
+    """The cell indices of *path* (-1 for a cell off the map)."""
+    w, h = layout.width, layout.height
+    return np.array([y * w + x if 0 <= x < w and 0 <= y < h else -1 for x, y in path], dtype=np.int64)
+
+
+def _tree_router(router) -> DistanceMaps | None:
+    """*router*'s distance maps if its plan is the walk up the goal's BFS tree, else None."""
+    from .routing.astar import AStarRouter
+    if type(router).plan is AStarRouter.plan and router.costs is None:
+        return router.distances
+    return None
+
+
+def write_results(answers: Answers, out) -> None:
+    """The CSV of CONTRACT, one row per query."""
+    lengths, ok = answers.lengths.tolist(), answers.success.tolist()
+    out.write(",".join(RESULT_COLUMNS) + "\n")
+    out.write("".join(f"{q.start[0]},{q.start[1]},{q.goal[0]},{q.goal[1]},{n},{o},{s},{t:.6f}\n"
+                      for q, n, o, s, t in zip(answers.queries, lengths, answers.optimal.tolist(), ok,
+                                               answers.seconds.tolist())))
+
+
+def write_paths(answers: Answers, out) -> None:
+    """One JSON object per query: start, goal, path, success (as ``json.dumps`` writes them)."""
+    w = answers.width
+    used = np.unique(answers.cells)
+    text = dict(zip(used.tolist(), (f"[{x}, {y}]" for x, y in zip((used % w).tolist(), (used // w).tolist()))))
+    cells = [text[c] for c in answers.cells.tolist()]
+    for q, begin, end, good in zip(answers.queries, answers.begins.tolist(), answers.ends.tolist(),
+                                   answers.success.tolist()):
+        path = ", ".join(cells[begin:end]) if good else ""
+        out.write(f'{{"start": [{q.start[0]}, {q.start[1]}], "goal": [{q.goal[0]}, {q.goal[1]}], '
+                  f'"path": [{path}], "success": {"true" if good else "false"}}}\n')
 
 
 @cache
-def _compiled_steps():
-    """:func:`_free_unit_steps` compiled by numba (imported on the first check)."""
+def _compiled():
+    """(:func:`_check_walks`, :func:`_check_lengths`) compiled by numba (imported on the first check)."""
     from numba import njit
-    return njit(cache=True)(_free_unit_steps)
+    return tuple(njit(cache=True)(f) for f in (_check_walks, _check_lengths))
 
 
-def _free_unit_steps(free, xy):  # pragma: no cover  (compiled)
-    """True if the cells ``xy`` (x0, y0, x1, y1, ...) are free cells of *free* and each a unit step from the last."""
+def _check_walks(free, cells, begins, ends, xy):  # pragma: no cover  (compiled)
+    """Per query (a row sx, sy, gx, gy of *xy*) whether its path ``cells[begins[k]:ends[k]]`` runs from start to goal through
+    free cells of *free* in 4-connected unit steps."""
     h, w = free.shape
-    for k in range(0, xy.size, 2):
-        x, y = xy[k], xy[k + 1]
-        if not (0 <= x < w and 0 <= y < h and free[y, x]):
-            return False
-        if k and abs(x - xy[k - 2]) + abs(y - xy[k - 1]) != 1:
-            return False
-    return True
+    ok = np.zeros(ends.size, np.bool_)
+    for k in range(ends.size):
+        begin, end = begins[k], ends[k]
+        good = end > begin
+        for at in range(begin, end):
+            x, y = cells[at] % w, cells[at] // w
+            if not (0 <= cells[at] < h * w and free[y, x]):
+                good = False
+            elif at == begin:
+                good = good and x == xy[k, 0] and y == xy[k, 1]
+            else:
+                good = good and abs(x - cells[at - 1] % w) + abs(y - cells[at - 1] // w) == 1
+        if end > begin:
+            last = cells[end - 1]
+            good = good and last % w == xy[k, 2] and last // w == xy[k, 3]
+        ok[k] = good
+    return ok
 
 
-def answer(router, layout: Layout, queries: list[Query]) -> list[Answer]:
-    """Ask *router* every query, timing each; ``optimal`` from an independent BFS."""
-    truth = DistanceMaps(layout.free, budget_mb=16)
-    return [answer_one(router, layout, truth, q) for q in queries]
-
-
-def answer_one(router, layout: Layout, truth: DistanceMaps, q: Query) -> Answer:
-    """*router*'s timed answer to *q*, its path validated, ``optimal`` from *truth* (a BFS of its own)."""
-    t0 = time.perf_counter()
-    path = router.plan(q.start, q.goal)
-    dt = time.perf_counter() - t0
-    if path is not None and not valid_path(layout, path, q.start, q.goal):
-        path = None
-    return Answer(q, path, truth.distance(q.start, q.goal), dt)
-
-
-def write_results(answers: list[Answer], out) -> None:
-    """The CSV of CONTRACT, one row per query."""
-    writer = csv.DictWriter(out, fieldnames=RESULT_COLUMNS, lineterminator="\n")
-    writer.writeheader()
-    for a in answers:
-        writer.writerow(a.row())
-
-
-def write_paths(answers: list[Answer], out) -> None:
-    """One JSON object per query: start, goal, path, success."""
-    for a in answers:
-        out.write(json.dumps({"start": list(a.query.start), "goal": list(a.query.goal),
-                              "path": [list(c) for c in a.path] if a.path else [],
-                              "success": a.success}) + "\n")
+def _check_lengths(free, xy, cuts):  # pragma: no cover  (compiled)
+    """Shortest 4-connected lengths (-1: none) of the queries *xy* (rows sx, sy, gx, gy, sorted by goal, a goal's
+    rows ending at each of *cuts*) over *free* framed by a blocked border: a goal asked once by breadth-first
+    searches from both ends, a level of the smaller frontier at a time (the first level on which they meet holds
+    the shortest); a goal asked more often by one search from it, stopped when it has reached all its starts."""
+    h, w = free.shape
+    stride = w + 2
+    size = (h + 2) * stride
+    open_ = np.zeros(size, np.bool_)
+    for y in range(h):
+        for x in range(w):
+            open_[(y + 1) * stride + x + 1] = free[y, x]
+    steps = (1, stride, -1, -stride)
+    out = np.full(xy.shape[0], -1, np.int64)
+    near, far = np.full(size, -1, np.int32), np.full(size, -1, np.int32)  # distance from the goal, the start
+    qn, qf = np.empty(size, np.int32), np.empty(size, np.int32)
+    begin = 0
+    for end in cuts:
+        goal = (xy[begin, 3] + 1) * stride + xy[begin, 2] + 1
+        near[goal] = 0
+        qn[0] = goal
+        hn, tn, hf, tf = 0, 1, 0, 0
+        single = end - begin == 1
+        best, left = -1, 0  # the shortest meeting (one start); the starts not reached yet (several)
+        for k in range(begin, end):
+            c = (xy[k, 1] + 1) * stride + xy[k, 0] + 1
+            if near[c] < 0 and far[c] < 0:
+                far[c] = 0
+                left += 1
+        if single and left:
+            qf[0] = (xy[begin, 1] + 1) * stride + xy[begin, 0] + 1
+            tf = 1
+        while hn < tn and left > 0 and best < 0 and (hf < tf or not single):
+            grow_near = not single or tn - hn <= tf - hf
+            mine, other, queue = (near, far, qn) if grow_near else (far, near, qf)
+            head, tail = (hn, tn) if grow_near else (hf, tf)
+            level = tail
+            while head < level:
+                i = queue[head]
+                head += 1
+                for step in steps:
+                    j = i + step
+                    if open_[j] and mine[j] < 0:
+                        mine[j] = mine[i] + 1
+                        queue[tail] = j
+                        tail += 1
+                        if not single:
+                            left -= far[j] == 0
+                        elif other[j] >= 0 and (best < 0 or mine[j] + other[j] < best):
+                            best = mine[j] + other[j]
+            if grow_near:
+                hn, tn = head, tail
+            else:
+                hf, tf = head, tail
+        for k in range(begin, end):
+            c = (xy[k, 1] + 1) * stride + xy[k, 0] + 1
+            out[k] = best if single and left else near[c]
+            far[c] = -1
+        for t in range(tn):
+            near[qn[t]] = -1
+        for t in range(tf):
+            far[qf[t]] = -1
+        begin = end
+    return out
