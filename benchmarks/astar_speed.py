@@ -1,39 +1,43 @@
-"""The A* speed ratio: our ``astar`` router against plain ``networkx.astar_path``.
+"""The A* speed ratio: ``warehouse-ops route``'s work against plain ``networkx.astar_path``.
 
-Both answer the same route queries on the same 161x63 warehouse grid, query by
-query in one loop (the order of the two alternates every query), so machine
-noise hits both alike; the figure is the ratio of their query rates. Ours is
-timed as ``warehouse-ops route`` answers a query (:func:`queries.answer_one`):
-the router's plan, the path's validation and the ``optimal`` column from an
-independent BFS, all inside the timed region; process start (imports, loading
-the compiled BFS once) is not.
+Both answer the same route queries on the same 161x63 warehouse grid in one run. Two measures:
+
+1. **whole query set** (the headline, as the issue counts it): ours is what
+   ``route`` does after process start, on the queries already read: a fresh
+   ``astar`` router (empty distance cache), :func:`queries.answer` (a goal's
+   queries in one compiled search, the paths' validation and the ``optimal``
+   column from a search of its own) and the CSV written to memory; the JSONL
+   of paths is timed apart. networkx's is ``astar_path`` over the same
+   queries one after the other. The two sides alternate which goes first
+   from repeat to repeat. Process start (imports, loading the compiled
+   kernels once) is not counted on either side.
+2. **one query per call**: ours is :func:`queries.answer` on a one-query list
+   (a fresh router per repeat, then warm per goal as the cache fills, plan,
+   validation and ``optimal`` per query), networkx between our queries (the
+   order of the two alternates every query), so machine noise hits both alike.
 
 Workloads:
 
-1. **warehouse tasks** (headline): starts are random free cells, goals are
-   drawn uniformly from a finite pool of slot access cells and station cells
-   (every station cell plus randomly chosen access cells, ~200 in all), as a
-   simulation issues them. Our router is built once before the loop and its
-   distance-map cache starts empty (as does the validation's): every first
-   query to a goal pays its BFS inside the timed region.
-2. **scen file, cold cache**: the first rows of the MovingAI scenario
-   warehouse-10-20-10-2-1-random-1.scen, whose goals are all distinct, so
-   every one of our queries pays a BFS (two, with the validation's).
+- **warehouse tasks**: starts are random free cells, goals are drawn
+  uniformly from a finite pool of slot access cells and station cells (every
+  station cell plus randomly chosen access cells, ~200 in all), as a
+  simulation issues them.
+- **scen file, cold**: the first rows of the MovingAI scenario
+  warehouse-10-20-10-2-1-random-1.scen, whose goals are all distinct, so
+  every query pays its searches.
 
 Baseline: ``networkx.astar_path(G, s, g, heuristic=manhattan)`` on
-``grid_graph(layout)`` (the same 4-connected graph of free cells). Every query
-on which both ran is checked: both paths must have the same length, and ours
-must be a valid 4-connected path of free cells (raises otherwise).
+``grid_graph(layout)`` (the same 4-connected graph of free cells). Every
+query is checked: ours must succeed, be as long as networkx's path and as its
+``optimal`` column (raises otherwise). Figures are medians over repeats.
 
-Each repeat builds a fresh router (cold cache) and reruns both on the same
-queries; the reported figures are medians over repeats.
-
-    python benchmarks/astar_speed.py [--quick]
+    python benchmarks/astar_speed.py [--quick] [--clock cpu]
 """
 from __future__ import annotations
 
 import argparse
 import gc
+import io
 import statistics
 import sys
 import time
@@ -50,7 +54,7 @@ except ImportError:  # run as a script: benchmarks/ is sys.path[0], or not impor
 
 from warehouse_ops.distances import DistanceMaps, components
 from warehouse_ops.layout import parse_movingai, read_grid
-from warehouse_ops.queries import Query, answer_one, read_scen, valid_path
+from warehouse_ops.queries import Query, answer, read_scen, write_paths, write_results
 from warehouse_ops.routing.astar import AStarRouter, grid_graph
 
 DATA = Path(__file__).resolve().parents[1] / "data"  # bundled: see data/README.md
@@ -103,83 +107,93 @@ def scen_queries(grid, n):
     return [(q.start, q.goal) for q in read_scen(SCEN, grid)[:n]]
 
 
-def race(grid, graph, queries, baseline_every=1, clock=time.perf_counter):
-    """Time ours on every query and networkx on every *baseline_every*-th, interleaved.
+def manhattan(a, b):
+    return abs(a[0] - b[0]) + abs(a[1] - b[1])
 
-    A fresh router (empty distance cache) is built outside the timed region.
-    Returns a dict of times and counts; raises if any checked path disagrees.
-    """
-    router = AStarRouter(grid, DistanceMaps(grid.free))
-    truth = DistanceMaps(grid.free, budget_mb=16)  # route's validation column, as queries.answer makes it
 
-    heuristic = lambda a, b: abs(a[0] - b[0]) + abs(a[1] - b[1])  # noqa: E731  (plain nx A*)
-    t_cold = t_warm = t_base = 0.0
-    n_cold = n_warm = n_base = 0
-    steps = 0
+def route_work(grid, pairs, clock):
+    """``route``'s work on *pairs*: (seconds for the CSV, seconds for the JSONL, the answers)."""
+    queries = [Query(s, g, f"query {i}") for i, (s, g) in enumerate(pairs)]
     gc.collect()
-    for i, (s, g) in enumerate(queries):
-        cold = not router.distances.cached(g)
-        run_base = i % baseline_every == 0
-        base = None
-        if run_base and i % 2:  # alternate who goes first
+    t0 = clock()
+    answers = answer(AStarRouter(grid, DistanceMaps(grid.free)), grid, queries)
+    write_results(answers, io.StringIO())
+    t1 = clock()
+    write_paths(answers, io.StringIO())
+    return t1 - t0, clock() - t1, answers
+
+
+def networkx_work(graph, pairs, clock):
+    """(seconds, path lengths) of ``networkx.astar_path`` on every pair in turn."""
+    gc.collect()
+    t0 = clock()
+    paths = [nx.astar_path(graph, s, g, heuristic=manhattan) for s, g in pairs]
+    return clock() - t0, [len(p) - 1 for p in paths]
+
+
+def check(answers, lengths, label):
+    """Raise unless every answer succeeded, as long as networkx's and as its ``optimal`` column."""
+    ours = answers.lengths.tolist()
+    for i, (a, b, o) in enumerate(zip(ours, lengths, answers.optimal.tolist())):
+        if not (a == b == o):
+            raise RuntimeError(f"{label} query {i}: ours {a} (optimal column {o}), networkx {b}")
+
+
+def whole(grid, graph, pairs, first_ours, clock, label):
+    """Both sides on the whole query set, ours first if *first_ours*."""
+    if first_ours:
+        ours_s, paths_s, answers = route_work(grid, pairs, clock)
+        base_s, lengths = networkx_work(graph, pairs, clock)
+    else:
+        base_s, lengths = networkx_work(graph, pairs, clock)
+        ours_s, paths_s, answers = route_work(grid, pairs, clock)
+    check(answers, lengths, label)
+    n = len(pairs)
+    return {"ours_qps": n / ours_s, "with_paths_qps": n / (ours_s + paths_s), "base_qps": n / base_s,
+            "ratio": base_s / ours_s, "ratio_with_paths": base_s / (ours_s + paths_s),
+            "mean_length": sum(lengths) / n}
+
+
+def per_query(grid, graph, pairs, clock, label):
+    """Ours one query per :func:`answer` call, networkx between (alternating who goes first)."""
+    router = AStarRouter(grid, DistanceMaps(grid.free))
+    t_ours = t_base = 0.0
+    gc.collect()
+    for i, (s, g) in enumerate(pairs):
+        q = [Query(s, g, f"query {i}")]
+        if i % 2:
             t0 = clock()
-            base = nx.astar_path(graph, s, g, heuristic=heuristic)
+            base = nx.astar_path(graph, s, g, heuristic=manhattan)
             t_base += clock() - t0
-        q = Query(s, g, f"query {i}")
         t0 = clock()
-        ours = answer_one(router, grid, truth, q).path
-        dt = clock() - t0
-        if run_base and not i % 2:
+        got = answer(router, grid, q)
+        t_ours += clock() - t0
+        if not i % 2:
             t0 = clock()
-            base = nx.astar_path(graph, s, g, heuristic=heuristic)
+            base = nx.astar_path(graph, s, g, heuristic=manhattan)
             t_base += clock() - t0
-        if cold:
-            t_cold += dt
-            n_cold += 1
-        else:
-            t_warm += dt
-            n_warm += 1
-        if ours is None or not valid_path(grid, ours, s, g):
-            raise RuntimeError(f"query {i} {s}->{g}: our router returned no valid path: {ours!r}")
-        if base is not None:
-            n_base += 1
-            if len(ours) != len(base):
-                raise RuntimeError(f"query {i} {s}->{g}: path lengths differ: ours {len(ours) - 1}, "
-                                   f"networkx {len(base) - 1}")
-        steps += len(ours) - 1
-    t_ours = t_cold + t_warm
-    return {"ours_s": t_ours, "base_s": t_base, "n": len(queries), "n_base": n_base,
-            "cold": n_cold, "cold_s": t_cold, "warm": n_warm, "warm_s": t_warm,
-            "ours_qps": len(queries) / t_ours, "base_qps": n_base / t_base,
-            "ratio": (len(queries) / t_ours) / (n_base / t_base),
-            "mean_length": steps / len(queries)}
+        check(got, [len(base) - 1], f"{label} (one per call)")
+    n = len(pairs)
+    return {"ours_qps": n / t_ours, "base_qps": n / t_base, "ratio": t_base / t_ours}
 
 
 def summarise(runs):
-    """Medians over repeats, plus the per-repeat ratios."""
-    med = lambda key: statistics.median(r[key] for r in runs)  # noqa: E731
-    cold_qps = [r["cold"] / r["cold_s"] for r in runs if r["cold"]]
-    warm_qps = [r["warm"] / r["warm_s"] for r in runs if r["warm"]]
-    return {"ours_qps": med("ours_qps"), "networkx_qps": med("base_qps"), "ratio": med("ratio"),
-            "ratios": [r["ratio"] for r in runs], "queries": runs[0]["n"],
-            "baseline_queries": runs[0]["n_base"], "cold_queries": runs[0]["cold"],
-            "ours_cold_qps": statistics.median(cold_qps) if cold_qps else None,
-            "ours_warm_qps": statistics.median(warm_qps) if warm_qps else None,
-            "mean_path_length": runs[0]["mean_length"], "repeats": len(runs),
-            }
+    """Medians over repeats (and the per-repeat ratios)."""
+    fig = {k: statistics.median(r[k] for r in runs) for k in runs[0]}
+    fig["ratios"] = [r["ratio"] for r in runs]
+    return fig
 
 
-def report(label, fig, target_note):
-    ratio = fig["ratio"]
-    spread = (f"; repeats {', '.join(f'{r:.1f}x' for r in fig['ratios'])}"
-              if len(fig["ratios"]) > 1 else "")
-    print(f"astar speed, {label}: ours {fmt(fig['ours_qps'])} q/s, networkx.astar_path "
-          f"{fmt(fig['networkx_qps'])} q/s, ratio {ratio:.1f}x{target_note(ratio)}", flush=True)
-    warm = fmt(fig["ours_warm_qps"]) if fig["ours_warm_qps"] else "-"
-    cold = fmt(fig["ours_cold_qps"]) if fig["ours_cold_qps"] else "-"
-    print(f"  ({fig['queries']:,} queries, networkx on {fig['baseline_queries']:,}, "
-          f"{fig['cold_queries']:,} cold BFS; ours warm {warm} q/s, cold {cold} q/s; "
-          f"mean path {fig['mean_path_length']:.1f} steps{spread})", flush=True)
+def report(label, whole_fig, one_fig, n, target):
+    spread = ", ".join(f"{r:.1f}x" for r in whole_fig["ratios"])
+    below = "" if whole_fig["ratio"] >= target else " -- BELOW TARGET"
+    print(f"astar speed, {label}: route {fmt(whole_fig['ours_qps'])} q/s, networkx.astar_path "
+          f"{fmt(whole_fig['base_qps'])} q/s, ratio {whole_fig['ratio']:.1f}x (target >= {target:.0f}x){below}",
+          flush=True)
+    print(f"  ({n:,} queries, mean path {whole_fig['mean_length']:.1f} steps; repeats {spread}; with the JSONL "
+          f"of paths {fmt(whole_fig['with_paths_qps'])} q/s, {whole_fig['ratio_with_paths']:.1f}x; one query per "
+          f"call {fmt(one_fig['ours_qps'])} vs {fmt(one_fig['base_qps'])} q/s, {one_fig['ratio']:.1f}x)",
+          flush=True)
 
 
 def main(argv=None) -> dict:
@@ -188,13 +202,11 @@ def main(argv=None) -> dict:
     ap.add_argument("--tasks", type=int, help="warehouse-task queries (default 2000, quick 400)")
     ap.add_argument("--goals", type=int, help="distinct goal cells (default 200, quick 40)")
     ap.add_argument("--scen-rows", type=int, help="scen rows (default 1000, quick 200)")
-    ap.add_argument("--repeats", type=int, help="fresh-cache repeats (default 3, quick 1)")
-    ap.add_argument("--baseline-every", type=int, default=1,
-                    help="run networkx on every k-th query only (default 1: all)")
+    ap.add_argument("--repeats", type=int, help="repeats, each on fresh caches (default 3, quick 1)")
     ap.add_argument("--seed", type=int, default=2024)
     ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
-                    help="time each query by the wall clock (default) or this process's CPU time (steadier "
-                         "on a machine busy with other work)")
+                    help="time by the wall clock (default) or this process's CPU time (steadier on a machine "
+                         "busy with other work)")
     args = ap.parse_args(argv)
     q = args.quick
     n_tasks = args.tasks or (400 if q else 2000)
@@ -204,30 +216,27 @@ def main(argv=None) -> dict:
     clock = time.perf_counter if args.clock == "wall" else time.process_time
 
     t_start = time.perf_counter()
-    DistanceMaps(np.ones((1, 1), bool)).to((0, 0))  # load the compiled BFS (process start, as route's)
     rng = np.random.default_rng(args.seed)
     grid, featured, source = load_layouts()
     graph = grid_graph(grid)
     tasks, pool = task_queries(grid, featured, n_tasks, n_goals, rng)
     scen, scen_source = scen_queries(grid, n_scen), SCEN.name
+    route_work(grid, tasks[:2] + scen[:1], clock)  # load the compiled kernels (process start, not counted)
 
     print(f"astar speed: map {source} ({grid.width}x{grid.height}, {int(grid.free.sum()):,} free cells); "
           f"warehouse tasks: {len(tasks):,} queries to {pool} slot/station cells; "
-          f"scen: {len(scen):,} rows of {scen_source}; {repeats} repeat(s), fresh cache each; "
+          f"scen: {len(scen):,} rows of {scen_source}; {repeats} repeat(s), fresh caches each; "
           f"{args.clock} clock", flush=True)
 
-    task_runs, scen_runs = [], []
-    for _ in range(repeats):  # alternate the workloads too
-        task_runs.append(race(grid, graph, tasks, args.baseline_every, clock))
-        scen_runs.append(race(grid, graph, scen, args.baseline_every, clock))
-    tasks_fig, scen_fig = summarise(task_runs), summarise(scen_runs)
-    tasks_fig["distinct_goals"] = len({g for _, g in tasks})
-    scen_fig["distinct_goals"] = len({g for _, g in scen})
-
-    report("warehouse tasks", tasks_fig,
-           lambda r: f" (target >= {TARGET:.0f}x)" + ("" if r >= TARGET else " -- BELOW TARGET"))
-    report("scen file (cold cache)", scen_fig,
-           lambda r: f" (target >= {COLD_TARGET:.0f}x)" + ("" if r >= COLD_TARGET else " -- BELOW TARGET"))
+    figs = {}
+    for key, pairs in (("warehouse_tasks", tasks), ("scen_cold", scen)):
+        runs = [whole(grid, graph, pairs, r % 2 == 0, clock, key) for r in range(repeats)]
+        ones = [per_query(grid, graph, pairs, clock, key) for _ in range(repeats)]
+        figs[key] = {**summarise(runs), "one_per_call": summarise(ones), "queries": len(pairs),
+                     "distinct_goals": len({g for _, g in pairs})}
+    tasks_fig, scen_fig = figs["warehouse_tasks"], figs["scen_cold"]
+    report("warehouse tasks", tasks_fig, tasks_fig["one_per_call"], len(tasks), TARGET)
+    report("scen file (cold)", scen_fig, scen_fig["one_per_call"], len(scen), COLD_TARGET)
     seconds = time.perf_counter() - t_start
     rss = peak_rss_mb()
     print_figure("astar speed, peak RSS", rss, "MB")

@@ -156,9 +156,9 @@ def answer(router, layout: Layout, queries: list[Query]) -> Answers:
     joined = np.concatenate([e for _, e in parts]) + np.repeat(base, [e.size for _, e in parts])
     who = np.concatenate(where)
     begins, ends = np.empty(len(queries), np.int64), np.empty(len(queries), np.int64)
-    ends[who], begins[who] = joined, np.r_[0, joined[:-1]]
+    ends[who], begins[who] = joined, np.concatenate(([0], joined[:-1]))
     success = _compiled()[0](layout.free, cells, begins, ends, xy)
-    optimal = _compiled()[1](layout.free, xy[order], np.r_[cuts, len(queries)])[np.argsort(order)]
+    optimal = _compiled()[1](layout.free, xy[order], np.append(cuts, len(queries)))[np.argsort(order)]
     return Answers(queries, w, cells, begins, ends, success, optimal, seconds)
 
 
