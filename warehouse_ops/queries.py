@@ -100,8 +100,8 @@ def valid_path(layout: Layout, path: list[Cell], start: Cell, goal: Cell) -> boo
 @dataclass
 class Answers:
     """The answers to *queries*, columns in query order: every path's cell indices (y * width + x) end to end in
-    *cells*, path k from ``begins[k]`` to ``ends[k]`` (an empty path: none); ``success`` from :func:`check_walks`, ``optimal``
-    from :func:`check_lengths`, ``seconds`` the router's time for the query."""
+    *cells*, path k from ``begins[k]`` to ``ends[k]`` (an empty path: none); ``success`` from
+    :func:`_check_walks`, ``optimal`` from :func:`_check_lengths`, ``seconds`` the router's time for the query."""
     queries: list[Query]
     width: int
     cells: np.ndarray
@@ -206,8 +206,8 @@ def _compiled():
 
 
 def _check_walks(free, cells, begins, ends, xy):  # pragma: no cover  (compiled)
-    """Per query (a row sx, sy, gx, gy of *xy*) whether its path ``cells[begins[k]:ends[k]]`` runs from start to goal through
-    free cells of *free* in 4-connected unit steps."""
+    """Per query k (a row sx, sy, gx, gy of *xy*) whether its path ``cells[begins[k]:ends[k]]`` runs from start
+    to goal through free cells of *free* in 4-connected unit steps."""
     h, w = free.shape
     ok = np.zeros(ends.size, np.bool_)
     for k in range(ends.size):
