@@ -413,3 +413,28 @@ def test_validation_catches_a_wrong_router():
     got = answer(_WrongRouter(layout, DistanceMaps(layout.free)), layout, queries)
     assert got.success.tolist() == [False, False, False]
     assert got.lengths.tolist() == [-1, -1, -1] and got.optimal.tolist() == [7, 6, 5]
+
+
+def test_bulk_writers_match_the_csv_and_json_modules(tmp_path):
+    """The CSV and JSONL written in bulk are what ``csv`` and ``json.dumps`` write, failed queries included."""
+    import io
+
+    from warehouse_ops.queries import RESULT_COLUMNS, Query, answer, write_paths, write_results
+    layout = parse_layout_text("#########\n#P..#...#\n#...#...#\n#########\n")
+    queries = [Query((1, 1), (3, 2), "a"), Query((1, 1), (6, 1), "b"), Query((5, 2), (5, 2), "c")]
+    got = answer(AStarRouter(layout, DistanceMaps(layout.free)), layout, queries)
+    out, paths = io.StringIO(), io.StringIO()
+    write_results(got, out)
+    write_paths(got, paths)
+    want = io.StringIO()
+    writer = csv.writer(want, lineterminator="\n")
+    writer.writerow(RESULT_COLUMNS)
+    for k, q in enumerate(queries):
+        writer.writerow([*q.start, *q.goal, got.lengths[k], got.optimal[k], bool(got.success[k]),
+                         f"{got.seconds[k]:.6f}"])
+    assert out.getvalue() == want.getvalue()
+    assert paths.getvalue() == "".join(
+        json.dumps({"start": list(q.start), "goal": list(q.goal),
+                    "path": [list(c) for c in got.path(k)] if got.success[k] else [],
+                    "success": bool(got.success[k])}) + "\n" for k, q in enumerate(queries))
+    assert got.success.tolist() == [True, False, True] and got.lengths.tolist() == [3, -1, 0]
