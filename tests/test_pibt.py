@@ -4,6 +4,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from helpers import inline_scenario, run_generated
@@ -141,6 +142,26 @@ def test_the_kernel_never_swaps_and_the_pusher_takes_the_cell():
                   np.full(2, -1, np.int64), cand, np.zeros(2, np.int64), fixed, np.zeros(2, bool), np.zeros(0, np.int64),
                   width, 0, False, s)
     assert n == 0 and s.nxt.tolist() == [1, 2] and s.action.tolist() == [WAIT, WAIT]
+
+
+
+@pytest.mark.parametrize("look, east", [(0, True), (4, False)])
+def test_the_kernel_steps_out_of_the_lane_of_an_oncoming_robot(look, east):
+    """Two equally short ways: straight on towards a robot coming the other way, or aside (taken when looking)."""
+    width = 5  # 5 x 3; robot 0 at (0, 1) heading east to (4, 0); robot 1 at (3, 1) coming west to (0, 1)
+    pos, goal = np.array([5, 8], np.int64), np.array([4, 5], np.int64)
+    cand = np.array([[4, 4, 6, -1, 5], [4, 4, 4, 2, 3]], np.int64)
+    s = Scratch(15, 2, np.ones((3, 5), bool), look)
+    plan_tick(np.array([0, 1], np.int64), pos, goal, np.array([1, 3], np.int64), np.array([-1, 3], np.int64), cand,
+              np.zeros(2, np.int64), np.zeros(2, bool), np.zeros(2, bool), np.zeros(0, np.int64), width, 0, False, s)
+    assert s.nxt.tolist() == ([6, 7] if east else [0, 7])
+    wall = np.ones((3, 5), bool)
+    wall[1, 2] = False  # a wall between them hides the oncoming robot
+    cand[1, 3] = -1
+    s = Scratch(15, 2, wall, look)
+    plan_tick(np.array([0, 1], np.int64), pos, goal, np.array([1, 3], np.int64), np.array([-1, 3], np.int64), cand,
+              np.zeros(2, np.int64), np.zeros(2, bool), np.zeros(2, bool), np.zeros(0, np.int64), width, 0, False, s)
+    assert s.nxt[0] == 6
 
 
 layouts = st.builds(

@@ -44,6 +44,9 @@ class PibtSettings(Strict):
     stuck_ticks: int = Field(
         8, ge=1, le=100_000, description="ticks a travelling robot stands still (no move, no turn) before its priority "
                              "is negated: robots stuck together swap their order (a dead end lets its robot out)")
+    oncoming_cells: int = Field(
+        4, ge=0, le=64, description="cells a robot looks ahead along each way it may go for robots coming the other "
+                                    "way; among equally short ways it takes the one with fewest (0: off)")
 
 
 class PibtRouter(Router):

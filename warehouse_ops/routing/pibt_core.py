@@ -19,8 +19,10 @@ move costs one tick, its quarter turns ``turn_ticks`` each, then the
 neighbour's distance, and a lower bound on the turns left from there;
 staying costs a tick more than the best move, so a robot stays rather than
 step away unless its goal lies straight ahead. Ties go to a cell no robot
-stands on, then to the fewest turns, then to a per-robot seeded rotation of
-the directions (``rot``). A robot to ``shake`` stays
+stands on, then (with ``look`` in :class:`Scratch`) away from robots coming the
+other way along the candidate's line (up to ``look`` cells, stopping at a
+wall: a lane forms before a head-on meeting), then to the fewest turns, then
+to a per-robot seeded rotation of the directions (``rot``). A robot to ``shake`` stays
 only when it has nowhere to go (it steps round an obstacle in its way).
 
 Then the motion model: a robot whose chosen cell is not straight ahead
@@ -44,12 +46,17 @@ from .turning import _TURNS_LEFT
 
 WAIT, MOVE, TURN_CW, TURN_CCW, START = 0, 1, 2, 3, 4
 """A robot's action on a tick."""
+ONCOMING = 8
+"""The tie-break weight (a tick is 64) of each oncoming robot on a candidate's line (at most 3 counted)."""
 
 
 class Scratch:
-    """The kernel's work arrays for *cells* grid cells and *robots* robots, made once per run."""
+    """The kernel's work arrays for *cells* grid cells and *robots* robots, made once per run; the floor's
+    *free* cells (flat, all free by default) and how many cells ahead a robot looks for oncoming ones (*look*)."""
 
-    def __init__(self, cells: int, robots: int):
+    def __init__(self, cells: int, robots: int, free: np.ndarray | None = None, look: int = 0):
+        self.free = np.ones(cells, np.bool_) if free is None else np.ascontiguousarray(free, np.bool_).ravel()
+        self.look = look
         self.occ = np.full(cells, -1, np.int64)
         self.reserve = np.full(cells, -1, np.int64)
         self.nxt = np.full(robots, -1, np.int64)
@@ -67,13 +74,13 @@ def plan_tick(order, pos, goal, heading, lastdir, cand, rot, fixed, shake, block
               s: Scratch) -> int:
     """Decide one tick for the robots in *order* (highest priority first); the number of moves in ``s.moves``."""
     return _plan(order, pos, goal, heading, lastdir, cand, rot, fixed, shake, blocked, width, turn_ticks, restart,
-                 _TURNS_LEFT, s.occ, s.reserve, s.nxt, s.action, s.wanted, s.moves, s.sorted, s.at, s.parent,
-                 s.stack, s.mark)
+                 _TURNS_LEFT, s.free, s.look, s.occ, s.reserve, s.nxt, s.action, s.wanted, s.moves, s.sorted, s.at,
+                 s.parent, s.stack, s.mark)
 
 
 @njit(cache=True)
 def _plan(order, pos, goal, heading, lastdir, cand, rot, fixed, shake, blocked, width, turn_ticks, restart, turns,
-          occ, reserve, nxt, action, wanted, moves, sorted_, at, parent, stack, mark):  # pragma: no cover
+          free, look, occ, reserve, nxt, action, wanted, moves, sorted_, at, parent, stack, mark):  # pragma: no cover
     """The compiled tick (see the module): PIBT, then turns, start-ups, cycles and the stays they cause."""
     for b in blocked:
         occ[b] = -2
@@ -89,8 +96,8 @@ def _plan(order, pos, goal, heading, lastdir, cand, rot, fixed, shake, blocked, 
             reserve[pos[k]] = k
     for k in order:
         if nxt[k] == -1:
-            _search(k, pos, goal, heading, cand, rot, shake, width, turn_ticks, turns, occ, reserve, nxt, wanted,
-                    sorted_, at, parent, stack)
+            _search(k, pos, goal, heading, lastdir, cand, rot, shake, width, turn_ticks, turns, free, look, occ,
+                    reserve, nxt, wanted, sorted_, at, parent, stack)
     # the motion model: turns and start-ups stay; so does anyone planning to enter a staying robot's cell
     top = 0
     for k in order:
@@ -163,10 +170,11 @@ def _plan(order, pos, goal, heading, lastdir, cand, rot, fixed, shake, blocked, 
 
 
 @njit(cache=True)
-def _search(root, pos, goal, heading, cand, rot, shake, width, turn_ticks, turns, occ, reserve, nxt, wanted,
-            sorted_, at, parent, stack):  # pragma: no cover
+def _search(root, pos, goal, heading, lastdir, cand, rot, shake, width, turn_ticks, turns, free, look, occ, reserve,
+            nxt, wanted, sorted_, at, parent, stack):  # pragma: no cover
     """PIBT from *root* (undecided): take the best free candidate, pushing its robot first (an explicit stack)."""
-    _open(root, -1, pos, goal, heading, cand, rot, shake, width, turn_ticks, turns, occ, sorted_, at, parent)
+    _open(root, -1, pos, goal, heading, lastdir, cand, rot, shake, width, turn_ticks, turns, free, look, occ, sorted_,
+          at, parent)
     stack[0] = root
     top = 1
     while top > 0:
@@ -196,7 +204,8 @@ def _search(root, pos, goal, heading, cand, rot, shake, width, turn_ticks, turns
             nxt[k] = c
             reserve[c] = k
             if o >= 0 and o != k and nxt[o] == -1:
-                _open(o, k, pos, goal, heading, cand, rot, shake, width, turn_ticks, turns, occ, sorted_, at, parent)
+                _open(o, k, pos, goal, heading, lastdir, cand, rot, shake, width, turn_ticks, turns, free, look, occ,
+                      sorted_, at, parent)
                 stack[top] = o
                 top += 1
                 pushed = True
@@ -212,7 +221,7 @@ def _search(root, pos, goal, heading, cand, rot, shake, width, turn_ticks, turns
 
 
 @njit(cache=True)
-def _open(k, par, pos, goal, heading, cand, rot, shake, width, turn_ticks, turns, occ, sorted_, at,
+def _open(k, par, pos, goal, heading, lastdir, cand, rot, shake, width, turn_ticks, turns, free, look, occ, sorted_, at,
           parent):  # pragma: no cover
     """Rank robot *k*'s candidate cells into ``sorted_[k]`` (-1 after the last), pushed by *par* (-1: none)."""
     p, h, g = pos[k], heading[k], goal[k]
@@ -233,7 +242,10 @@ def _open(k, par, pos, goal, heading, cand, rot, shake, width, turn_ticks, turns
             c = p - width if d == 0 else p + 1 if d == 1 else p + width if d == 2 else p - 1
             q = (d - h) % 4
             q = 1 if q == 3 else q
-            r = (16 if occ[c] >= 0 else 0) + q * 4 + (d - rot[k]) % 4  # ties: free cells first, then straight on
+            o = occ[c]
+            r = (16 if o >= 0 else 0) + q * 4 + (d - rot[k]) % 4  # ties: free cells first, then straight on
+            if look:  # ties: away from robots coming the other way
+                r += ONCOMING * _oncoming(c, d, width, look, free, occ, lastdir)
             after = d
         sx, sy = gx - c % width, gy - c // width
         left = turns[after, (sx > 0) - (sx < 0) + 1, (sy > 0) - (sy < 0) + 1]
@@ -250,6 +262,36 @@ def _open(k, par, pos, goal, heading, cand, rot, shake, width, turn_ticks, turns
         sorted_[k, i] = cells[i] if i < n else -1
     at[k] = 0
     parent[k] = par
+
+
+@njit(cache=True)
+def _oncoming(c, d, width, look, free, occ, lastdir):  # pragma: no cover
+    """How many robots within *look* cells of *c* on, in direction *d* (up to a wall), last moved the opposite way
+    (at most 3)."""
+    n = 0
+    back = (d + 2) % 4
+    size = occ.shape[0]
+    for _ in range(look):
+        o = occ[c]
+        if o == -2 or not free[c]:
+            break
+        if o >= 0 and lastdir[o] == back:
+            n += 1
+        if d == 0:
+            c -= width
+        elif d == 2:
+            c += width
+        elif d == 1:
+            c += 1
+            if c % width == 0:
+                break
+        else:
+            if c % width == 0:
+                break
+            c -= 1
+        if c < 0 or c >= size:
+            break
+    return min(n, 3)
 
 
 @njit(cache=True)

@@ -68,7 +68,7 @@ class Fleet:
         self.travelling: set[str] = set()
         self.stopped: set[str] = set()
         self.arrivals: list = []
-        self.scratch = Scratch(self.width * self.height, n)
+        self.scratch = Scratch(self.width * self.height, n, layout.free, router.settings.oncoming_cells)
 
     def start(self, k: int, robot, goal, arrived, until):
         """Robot *k* travels to *goal* from now on; returns its trip."""
