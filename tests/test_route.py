@@ -373,3 +373,68 @@ def test_plan_detour_length_on_a_two_lane_corridor():
     assert is_valid_path(lay.free, path, start, goal)
     # both lanes blocked at x = 3
     assert router.plan(start, goal, avoid=frozenset({(3, 1), (3, 2)})) is None
+
+
+# --------------------------------------------------------------------------- batched answers
+
+def test_batched_answers_are_the_router_s_own_paths_and_lengths(map_path, raw_free):
+    """Queries sharing goals (a goal's queries answered in one search) get exactly the paths ``plan`` gives one
+    at a time, and ``optimal`` equals networkx's length, for repeated and single goals alike."""
+    from warehouse_ops.queries import Query, answer
+    layout = read_grid(map_path("warehouse-10-20-10-2-1"))
+    cells = layout.free_cells
+    rng = random.Random(5)
+    goals = rng.sample(cells, 12)
+    queries = [Query(rng.choice(cells), rng.choice(goals[:4]) if k % 3 else rng.choice(goals), f"q{k}")
+               for k in range(120)]
+    queries.append(Query(goals[0], goals[0], "start is goal"))
+    got = answer(AStarRouter(layout, DistanceMaps(layout.free)), layout, queries)
+    graph = grid_graph(layout.free)
+    one_by_one = AStarRouter(layout, DistanceMaps(layout.free))
+    for k, q in enumerate(queries):
+        assert got.path(k) == one_by_one.plan(q.start, q.goal)
+        assert got.optimal[k] == got.lengths[k] == nx.shortest_path_length(graph, q.start, q.goal)
+    assert got.seconds.min() > 0
+
+
+class _WrongRouter(AStarRouter):
+    """Returns a path that jumps a cell, one off the map, or one ending elsewhere."""
+
+    def plan(self, start, goal, avoid=frozenset()):
+        path = super().plan(start, goal, avoid)
+        return {0: path[:1] + path[2:], 1: [(-1, start[1])] + path, 2: path[:-1]}[start[0] % 3]
+
+
+def test_validation_catches_a_wrong_router():
+    """The validation columns do not trust the router: a broken path is a failed query."""
+    from warehouse_ops.queries import Query, answer
+    layout = parse_layout_text("#########\n#P......#\n#.......#\n#########\n")
+    queries = [Query((x, 1), (7, 2), f"q{x}") for x in (1, 2, 3)]
+    got = answer(_WrongRouter(layout, DistanceMaps(layout.free)), layout, queries)
+    assert got.success.tolist() == [False, False, False]
+    assert got.lengths.tolist() == [-1, -1, -1] and got.optimal.tolist() == [7, 6, 5]
+
+
+def test_bulk_writers_match_the_csv_and_json_modules(tmp_path):
+    """The CSV and JSONL written in bulk are what ``csv`` and ``json.dumps`` write, failed queries included."""
+    import io
+
+    from warehouse_ops.queries import RESULT_COLUMNS, Query, answer, write_paths, write_results
+    layout = parse_layout_text("#########\n#P..#...#\n#...#...#\n#########\n")
+    queries = [Query((1, 1), (3, 2), "a"), Query((1, 1), (6, 1), "b"), Query((5, 2), (5, 2), "c")]
+    got = answer(AStarRouter(layout, DistanceMaps(layout.free)), layout, queries)
+    out, paths = io.StringIO(), io.StringIO()
+    write_results(got, out)
+    write_paths(got, paths)
+    want = io.StringIO()
+    writer = csv.writer(want, lineterminator="\n")
+    writer.writerow(RESULT_COLUMNS)
+    for k, q in enumerate(queries):
+        writer.writerow([*q.start, *q.goal, got.lengths[k], got.optimal[k], bool(got.success[k]),
+                         f"{got.seconds[k]:.6f}"])
+    assert out.getvalue() == want.getvalue()
+    assert paths.getvalue() == "".join(
+        json.dumps({"start": list(q.start), "goal": list(q.goal),
+                    "path": [list(c) for c in got.path(k)] if got.success[k] else [],
+                    "success": bool(got.success[k])}) + "\n" for k, q in enumerate(queries))
+    assert got.success.tolist() == [True, False, True] and got.lengths.tolist() == [3, -1, 0]
