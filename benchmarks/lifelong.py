@@ -51,6 +51,9 @@ DEFAULT_OUT = ROOT / "reports" / "bench" / "lifelong.md"
 
 STEPS = 256
 PATIENCE_S = 1.0  # one step
+# astar-reserve's settings here: a window of 64 steps (most goals of this 33x46 map lie within it, so a plan
+# runs to its goal and is not cut and re-planned half-way); measured in docs/benchmarks.md
+RESERVE = {"window": 64, "predict": 64, "max_nodes": 4000}
 AGENTS = (32, 64, 96, 128, 160, 192)
 QUICK_AGENTS = (32, 64)
 ROUTINGS = ("astar", "astar-reserve", "qtables") + (("pibt",) if "pibt" in ROUTING else ())
@@ -62,7 +65,7 @@ FULL_SEEDS = 128  # POGEMA's seeds 0..127
 # what each row is: who plans, and what it knows when it does
 LABELS = {
     "astar": "each robot plans alone (A*, current goal only), waits or re-plans when blocked",
-    "astar-reserve": "centralised prioritised planning (space-time reservations), current goals only",
+    "astar-reserve": "centralised prioritised planning (space-time reservations, window 64), current goals only",
     "qtables": "decentralised learned (per-robot Q-tables), current goal only",
     "pibt": "centralised one-step PIBT (priority inheritance), current goals only",
     "RHCR": "centralised, knows future goals (windowed: plan 10, execute 5 steps), PBS, 10 s limit",
@@ -89,7 +92,7 @@ def scenario(agents: int, routing: str, seed: int, data: Path = DATA, steps: int
         "name": f"lifelong-wfi-{routing}-{agents}-s{seed}",
         "orders": {"mode": "lifelong", "lifelong": {"cells": str(data / CELLS_NAME), "generator": "pogema"}},
         "robots": {"count": agents, "speed": 1.0, "patience_s": PATIENCE_S},
-        "policies": {"routing": routing},
+        "policies": {"routing": routing, **({"reserve": RESERVE} if routing == "astar-reserve" else {})},
         "layout": {"map": str(data / MAP_NAME)},
         "duration_s": steps + 0.5,  # 1 cell/s: a step is one second; the goals of step *steps* are logged
         "seed": seed,

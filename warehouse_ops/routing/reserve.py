@@ -15,10 +15,12 @@ avoiding what other robots have reserved:
   for the restart's ticks first (after a turn too), and a state says whether
   the robot is in motion (:mod:`.timed`);
 * a rest: the goal where another robot's plan ends belongs to it from its
-  arrival on, until it plans again (robots doing service, parked robots).
+  arrival on, until it plans again (robots doing service, parked robots);
+  not in lifelong mode, where a robot plans on to its next goal on the tick
+  it arrives (a rest there only made others drive round goal cells).
 
 A plan ends at the goal when it is reachable within the window (and the goal
-is free to rest in from then on), otherwise at the state of the last tick that
+is free to rest in from then on, where robots rest), otherwise at the state of the last tick that
 is nearest the goal by true distance (the goal's BFS map, the heuristic),
 whose cell stays reserved for another window. The robot follows half of such
 a plan, then plans again (rolling horizon), so windows overlap. Cells held by agents the table does not
@@ -91,6 +93,13 @@ class ReservationRouter(TimedRouter):
         self.rest: dict[Cell, tuple[str, int]] = {}
         self.last_use: dict[Cell, dict[str, int]] = {}
         self.owned: dict[str, list] = {}
+        self.rests = True
+        """Whether a robot rests at its goal (not in lifelong mode: it leaves for its next goal at once)."""
+
+    def attach(self, world) -> None:
+        """As :meth:`TimedRouter.attach`; in lifelong mode goals are not rests."""
+        super().attach(world)
+        self.rests = world.config.orders.mode != "lifelong"
 
     def followed(self, plan: list[Cell]) -> list[Cell]:
         """Half of a plan that ends short of the goal (rolling horizon: windows overlap)."""
@@ -104,7 +113,10 @@ class ReservationRouter(TimedRouter):
         if dmap[start[1], start[0]] < 0:
             return None
         states = self._search(start, goal, dmap, agent, tick, avoid)
-        self._reserve(agent, states, tick, rest=states[-1] == goal)
+        if states[-1] != goal:  # the end of a plan short of its goal is held for another window
+            self._reserve(agent, states + [states[-1]] * self.window, tick, rest=False)
+        else:
+            self._reserve(agent, states, tick, rest=self.rests)
         return states
 
     def release(self, agent: str) -> None:
@@ -176,7 +188,7 @@ class ReservationRouter(TimedRouter):
             f, neg_g, cell, t, hd = heapq.heappop(heap)
             nodes += 1
             d = int(dmap[cell[1], cell[0]])
-            if cell == goal and self._restable(agent, cell, t):
+            if cell == goal and (not self.rests or self._restable(agent, cell, t)):
                 return self._unwind(parent, (cell, t, hd))
             if t == horizon:
                 # f = window + d here and f never falls along a path (consistent heuristic):
@@ -247,10 +259,8 @@ class ReservationRouter(TimedRouter):
         return out[::-1]
 
     def _reserve(self, agent: str, cells: list[Cell], t0: int, rest: bool) -> None:
-        """Reserve vertices and edges of a plan; at its end a rest (at the goal) or a window-long hold."""
+        """Reserve vertices and edges of a plan, and with *rest* its last cell from its last tick on."""
         owned = self.owned.setdefault(agent, [])
-        if not rest:
-            cells = cells + [cells[-1]] * self.window
         for k, cell in enumerate(cells):
             t = t0 + k
             self.vertex[(cell, t)] = agent
