@@ -104,3 +104,19 @@ def test_reserve_settings_come_from_the_scenario():
     assert (world.router.window, world.router.predict, world.router.max_nodes) == (8, 3, 2000)
     with pytest.raises(InputError, match="policies.reserve.window"):
         load_scenario("scenarios/demo.yaml", ["policies.reserve.window=0"])
+
+
+def test_goals_are_rests_except_in_lifelong_mode():
+    """In lifelong mode a robot plans on at once from its goal: another robot's plan may pass it afterwards."""
+    for mode, rests in (("backlog", True), ("lifelong", False)):
+        sc = load_scenario("scenarios/lifelong_wfi.yaml" if mode == "lifelong" else "scenarios/demo.yaml",
+                           ["policies.routing=astar-reserve"])
+        world = World(sc, build_layout(sc), EventLog())
+        world.router.attach(world)
+        assert world.router.rests is rests
+        r = router(CORRIDOR)
+        r.rests = rests
+        a = r.plan((2, 1), (4, 1), agent="a", tick=0)  # at its goal from tick 2 on
+        b = r.plan((3, 1), (7, 1), agent="b", tick=4)  # behind it, the goal in its way
+        passes = (4, 1) in b
+        assert a[-1] == (4, 1) and passes is not rests and (b[-1] == (7, 1)) is not rests
