@@ -21,7 +21,6 @@ passes :func:`warehouse_ops.energy_check.energy_problems`.
 from __future__ import annotations
 
 import functools
-import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -29,6 +28,7 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
+from warehouse_ops.clock import tick_at
 from warehouse_ops.energy import Battery, Chargers, Stranded
 from warehouse_ops.eventlog import EventLog
 from warehouse_ops.layout import Cell, Layout
@@ -377,7 +377,7 @@ class MultiRobotEnv(ParallelEnv):
             hold += Motion.of(robots).restart_s
         if not hold:
             return nxt
-        self._turning[agent] = (math.ceil(hold / self.step_s - 1e-9), nxt)
+        self._turning[agent] = (tick_at(hold, self.step_s), nxt)
         return None
 
     def _trip_done(self, agent: str) -> None:

@@ -9,7 +9,7 @@ import math
 
 
 def tick_at(now: float, step_s: float) -> int:
-    """The first tick at or after *now*."""
+    """The first tick at or after *now*; of a duration, the whole ticks it takes (a turn's, a restart's)."""
     return math.ceil(now / step_s - 1e-9)
 
 

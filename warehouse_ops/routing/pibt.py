@@ -27,9 +27,9 @@ ticks before its first move, as ``astar-reserve`` does (:mod:`.timed`).
 """
 from __future__ import annotations
 
-import math
 from pydantic import Field
 
+from ..clock import tick_at
 from ..distances import DistanceMaps
 from ..energy import Stranded
 from ..layout import Cell, Layout
@@ -85,8 +85,8 @@ class PibtRouter(Router):
         """The world's clock, traffic and log; the turn and restart ticks; the tie-breaker stream."""
         self.world = world
         robots, step_s = world.config.robots, world.clock.step_s
-        self.turn_ticks = math.ceil(robots.turn_s / step_s - 1e-9) if robots.turn_s > 0 else 0
-        self.restart_ticks = math.ceil(Motion.of(robots).restart_s / step_s - 1e-9)
+        self.turn_ticks = tick_at(robots.turn_s, step_s)
+        self.restart_ticks = tick_at(Motion.of(robots).restart_s, step_s)
         self.rng = world.rng["routing"]
 
     def placed(self, robot) -> None:

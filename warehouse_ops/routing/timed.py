@@ -22,8 +22,7 @@ the continuous model, so the grid is slower there).
 """
 from __future__ import annotations
 
-import math
-
+from ..clock import tick_at
 from ..distances import DistanceMaps
 from ..layout import Cell, Layout
 from ..motion import HEADINGS, Motion, face
@@ -55,8 +54,8 @@ class TimedRouter(Router):
         self.fallback.attach(world)
         robots, step_s = world.config.robots, world.clock.step_s
         if robots.turn_s > 0:
-            self.turn_ticks = tuple(math.ceil(q * robots.turn_s / step_s - 1e-9) for q in (1, 2))
-        self.restart_ticks = math.ceil(Motion.of(robots).restart_s / step_s - 1e-9)  # 0 at instant speed
+            self.turn_ticks = tuple(tick_at(q * robots.turn_s, step_s) for q in (1, 2))
+        self.restart_ticks = tick_at(Motion.of(robots).restart_s, step_s)  # 0 at instant speed
 
     @property
     def directional(self) -> bool:
