@@ -47,8 +47,8 @@ GENERATED = {"rack_rows": 60, "rack_blocks": 12, "front_width": 40, "homes": 0,
 def movingai_copy(lorr_map: Path, out: Path) -> Path:
     """*lorr_map* as a plain MovingAI map at *out*: LoRR marks free cells also ``E`` and ``S`` (emitters and
     service points), which become ``.``."""
-    head, _, grid = lorr_map.read_text().partition("\nmap\n")
-    out.write_text(head + "\nmap\n" + grid.translate(str.maketrans("ES", "..")))
+    from warehouse_ops.lorr.problem import movingai_text
+    out.write_text(movingai_text(lorr_map.read_text()))
     return out
 
 

@@ -96,11 +96,15 @@ def read_problem(path: str | Path) -> Problem:
     return Problem(path, files["mapFile"], free, starts, tasks)
 
 
+def movingai_text(text: str) -> str:
+    """A LoRR map's *text* as a plain MovingAI map: its ``E`` and ``S`` cells (free) as ``.``."""
+    header, sep, body = text.partition("\nmap")
+    return header + sep + body.translate({ord(c): "." for c in LORR_FREE})
+
+
 def read_map(path: Path) -> np.ndarray:
     """The free cells of a LoRR map: MovingAI's format, with ``E`` and ``S`` free as ``.``."""
-    text = read_input(path, "the map")
-    header, sep, body = text.partition("\nmap")
-    rows, _ = parse_movingai_grid(header + sep + body.translate({ord(c): "." for c in LORR_FREE}), str(path))
+    rows, _ = parse_movingai_grid(movingai_text(read_input(path, "the map")), str(path))
     return np.array([[c == "." for c in row] for row in rows], dtype=bool)
 
 
